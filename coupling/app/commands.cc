@@ -1,0 +1,9 @@
+#include "coupling/app/command.h"
+
+namespace meniscus::app
+{
+std::vector<Command> all_commands()
+{
+  return {rve_command(), bvp_command()};
+}
+} // namespace meniscus::app

@@ -1,0 +1,154 @@
+// meniscus: command dispatch, parameter files, exit codes.
+//   0 success, 2 bad input (file, parameter, value), 1 failure during the run.
+#include <deal.II/base/exceptions.h>
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/utilities.h>
+
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "coupling/app/command.h"
+#include "coupling/app/output.h"
+#include "dem/types.h"
+
+using namespace meniscus;
+
+namespace
+{
+constexpr int exit_ok = 0, exit_failure = 1, exit_bad_input = 2;
+
+void print_help(const std::vector<app::Command> &commands)
+{
+  std::cout << "Meniscus " << app::version_string()
+            << " - multiscale FEMxDEM for wet (pendular) granular soils\n\n"
+               "Usage:\n"
+               "  meniscus <command> FILE.prm|FILE.json   run a command on a parameter file\n"
+               "  meniscus <command> --print-parameters   every entry: default, allowed values, units, meaning\n"
+               "  meniscus bvp FILE.prm --restart         continue from the latest complete checkpoint\n"
+               "  meniscus --help | --version\n\nCommands:\n";
+  for (const auto &c : commands)
+    std::cout << "  " << c.name << std::string(12 - std::min<std::size_t>(11, c.name.size()), ' ') << c.summary << '\n';
+  std::cout << "\nExit codes: 0 success, 1 failure during the run, 2 bad input.\n";
+}
+
+// deal.II's what() carries file, line and a stack trace meant for developers; a user needs the
+// "additional information" part only.
+std::string user_message(const std::exception &e)
+{
+  if (const auto *d = dynamic_cast<const dealii::ExceptionBase *>(&e))
+    {
+      std::ostringstream os;
+      d->print_info(os);
+      std::string s = os.str();
+      while (!s.empty() && (s.back() == '\n' || s.back() == ' '))
+        s.pop_back();
+      const auto first = s.find_first_not_of(" \n");
+      return first == std::string::npos ? std::string(d->get_exc_name()) : s.substr(first);
+    }
+  return e.what();
+}
+} // namespace
+
+int main(int argc, char **argv)
+{
+  dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
+  const bool root = dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
+  const auto commands = app::all_commands();
+  auto fail = [&](int code, const std::string &msg) {
+    if (root)
+      std::cerr << "meniscus: " << msg << '\n';
+    return code;
+  };
+  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")
+    {
+      if (root)
+        print_help(commands);
+      return argc < 2 ? exit_bad_input : exit_ok;
+    }
+  if (std::string(argv[1]) == "--version")
+    {
+      if (root)
+        std::cout << "meniscus " << app::version_string() << " (" << app::git_revision() << ")\n";
+      return exit_ok;
+    }
+  const app::Command *cmd = nullptr;
+  for (const auto &c : commands)
+    if (c.name == argv[1])
+      cmd = &c;
+  if (!cmd)
+    {
+      std::string known;
+      for (const auto &c : commands)
+        known += (known.empty() ? "" : ", ") + c.name;
+      return fail(exit_bad_input, std::string("unknown command '") + argv[1] + "'; known commands: " + known);
+    }
+  if (argc < 3)
+    return fail(exit_bad_input, "'" + cmd->name + "' needs a parameter file or --print-parameters");
+
+  app::RunContext ctx;
+  ctx.argc = argc;
+  ctx.argv = argv;
+  std::string file;
+  bool print = false;
+  for (int k = 2; k < argc; ++k)
+    {
+      const std::string a = argv[k];
+      if (a == "--print-parameters")
+        print = true;
+      else if (a == "--restart")
+        ctx.restart = true;
+      else if (!a.empty() && a[0] == '-')
+        return fail(exit_bad_input, "unknown option '" + a + "' for '" + cmd->name + "'");
+      else if (file.empty())
+        file = a;
+      else
+        return fail(exit_bad_input, "more than one parameter file given ('" + file + "', '" + a + "')");
+    }
+
+  dealii::ParameterHandler prm;
+  try
+    {
+      if (print)
+        {
+          cmd->declare(prm);
+          if (root)
+            prm.print_parameters(std::cout, dealii::ParameterHandler::OutputStyle(dealii::ParameterHandler::PRM | dealii::ParameterHandler::KeepDeclarationOrder));
+          return exit_ok;
+        }
+      if (file.empty())
+        return fail(exit_bad_input, "'" + cmd->name + "' needs a parameter file");
+      if (!std::filesystem::is_regular_file(file))
+        return fail(exit_bad_input, "parameter file '" + file + "' does not exist or is not a file");
+      const auto ext = std::filesystem::path(file).extension().string();
+      if (ext != ".prm" && ext != ".json")
+        return fail(exit_bad_input, "parameter file '" + file + "': extension '" + ext +
+                                      "' is not allowed (use .prm or .json)");
+      if (cmd->pre_parse)
+        cmd->pre_parse(file);
+      cmd->declare(prm);
+      prm.parse_input(file);
+      ctx.parameter_file = file;
+    }
+  catch (const dem::InputError &e)
+    {
+      return fail(exit_bad_input, e.what());
+    }
+  catch (const std::exception &e)
+    {
+      return fail(exit_bad_input, "parameter file '" + file + "': " + user_message(e));
+    }
+
+  try
+    {
+      return cmd->run(prm, ctx);
+    }
+  catch (const dem::InputError &e)
+    {
+      return fail(exit_bad_input, std::string(e.what()));
+    }
+  catch (const std::exception &e)
+    {
+      return fail(exit_failure, "run failed: " + user_message(e));
+    }
+}

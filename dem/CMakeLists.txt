@@ -1,0 +1,13 @@
+# The DEM engine: Eigen and the standard library only (no deal.II header may appear here), so
+# that it builds in seconds and can be used on its own.
+add_library(dem STATIC
+  cell.cc
+  cell_io.cc
+  control.cc
+  io.cc
+  packing.cc
+  program.cc
+  vtk.cc)
+target_include_directories(dem PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(dem PUBLIC Eigen3::Eigen)
+target_compile_options(dem PRIVATE $<$<CONFIG:Release>:-O3>)

@@ -1,0 +1,625 @@
+#include "dem/cell.h"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+namespace meniscus::dem
+{
+namespace
+{
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0)
+{
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::array<int, 3> shift_components(std::uint8_t index)
+{
+  return {index / 9 - 1, (index / 3) % 3 - 1, index % 3 - 1};
+}
+
+// Key of a pair for history transfer across rebuilds: grain ids and an image shift whose
+// components may lie in [-7, 7] after a re-wrap (4 bits each).
+std::uint64_t pair_key(std::int64_t i, std::int64_t j, const std::array<long, 3> &n)
+{
+  std::uint64_t key = (static_cast<std::uint64_t>(i) << 40) | (static_cast<std::uint64_t>(j) << 12);
+  for (int k = 0; k < 3; ++k)
+    key |= static_cast<std::uint64_t>(n[k] + 8) << (4 * k);
+  return key;
+}
+} // namespace
+
+void Grains::add(const Vec3 &pos, double radius, double density)
+{
+  const double mass = density * 4.0 / 3.0 * law::pi * radius * radius * radius;
+  x.push_back(pos);
+  v.push_back(Vec3::Zero());
+  w.push_back(Vec3::Zero());
+  f.push_back(Vec3::Zero());
+  t.push_back(Vec3::Zero());
+  r.push_back(radius);
+  m.push_back(mass);
+  inv_m.push_back(1.0 / mass);
+  inv_inertia.push_back(1.0 / (0.4 * mass * radius * radius));
+}
+
+void Grains::clear_motion()
+{
+  std::fill(v.begin(), v.end(), Vec3::Zero());
+  std::fill(w.begin(), w.end(), Vec3::Zero());
+}
+
+double PeriodicCell::critical_time_step() const
+{
+  const double m_min = *std::min_element(grains.m.begin(), grains.m.end());
+  return std::sqrt(m_min / material.normal_stiffness);
+}
+
+void PeriodicCell::set_time_step_factor(double factor, bool force)
+{
+  // 0.5: leapfrog on a grain held by several springs, with the rotational inertia 2/5 m r^2
+  // coupling the tangential springs, loses stability near 0.6-0.7 sqrt(m_min/k_n).
+  constexpr double max_factor = 0.5;
+  if (!(factor > 0.0) || !std::isfinite(factor))
+    throw InputError("time step factor = " + std::to_string(factor) + " is not allowed: it must be a positive number");
+  if (factor > max_factor && !force)
+    throw InputError("time step factor = " + std::to_string(factor) +
+                     " exceeds the stable limit " + std::to_string(max_factor) +
+                     " (dt = factor * sqrt(m_min/k_n)); set 'force time step' to run anyway");
+  dt = factor * critical_time_step();
+}
+
+double PeriodicCell::solid_volume() const
+{
+  double v = 0.0;
+  for (double r : grains.r)
+    v += 4.0 / 3.0 * law::pi * r * r * r;
+  return v;
+}
+
+Vec3 PeriodicCell::shift_vector(const Pair &p) const
+{
+  const auto n = shift_components(p.shift);
+  return h.col(0) * n[0] + h.col(1) * n[1] + h.col(2) * n[2];
+}
+
+void PeriodicCell::initialize()
+{
+  if (grains.size() < 2)
+    throw InputError("a periodic cell needs at least 2 grains, got " + std::to_string(grains.size()));
+  r_max_ = *std::max_element(grains.r.begin(), grains.r.end());
+  const double d_mean = 2.0 * std::accumulate(grains.r.begin(), grains.r.end(), 0.0) / grains.size();
+  skin_ = skin_factor * d_mean;
+  if (dt <= 0.0)
+    set_time_step_factor(0.1);
+  update_range();
+  for (auto &p : pairs_)
+    p.gamma_n = law::normal_damping(material.damping_ratio, grains.m[p.i], grains.m[p.j],
+                                    material.normal_stiffness);
+  rebuild_neighbours();
+}
+
+void PeriodicCell::update_range()
+{
+  range_ = 0.0;
+  if (!material.capillary)
+    return;
+  if (water.share > 0.0)
+    range_ = (1.0 + 0.5 * material.contact_angle) * std::cbrt(water.share * 2.0 * r_max_);
+  for (std::size_t p = 0; p < bridges_.size(); ++p)
+    if (pairs_[p].state & Pair::has_bridge)
+      range_ = std::max(range_, bridges_[p].law.rupture_distance);
+}
+
+void PeriodicCell::run(std::int64_t n)
+{
+  for (std::int64_t s = 0; s < n; ++s)
+    {
+      auto t0 = Clock::now();
+      if (needs_rebuild())
+        {
+          rebuild_neighbours();
+          times.search += seconds_since(t0);
+          t0 = Clock::now();
+        }
+      // The law combination is resolved here, once per step, so that the pair loop itself has
+      // no branch on options and a dry scene runs no capillary code at all.
+      const bool wet = material.capillary;
+      if (material.tangential_law == TangentialLaw::cundall_strack)
+        wet ? compute_forces<TangentialLaw::cundall_strack, true>()
+            : compute_forces<TangentialLaw::cundall_strack, false>();
+      else
+        wet ? compute_forces<TangentialLaw::viscous_coulomb, true>()
+            : compute_forces<TangentialLaw::viscous_coulomb, false>();
+      const auto t1 = Clock::now();
+      times.forces += std::chrono::duration<double>(t1 - t0).count();
+      integrate();
+      times.integration += seconds_since(t1);
+    }
+}
+
+template <TangentialLaw tangential, bool wet>
+void PeriodicCell::compute_forces()
+{
+  Grains &g = grains;
+  const std::size_t n = g.size();
+  std::fill(g.f.begin(), g.f.end(), Vec3::Zero());
+  std::fill(g.t.begin(), g.t.end(), Vec3::Zero());
+  for (std::uint8_t k = 0; k < 27; ++k)
+    {
+      const auto c = shift_components(k);
+      shift_table_[k] = h.col(0) * c[0] + h.col(1) * c[1] + h.col(2) * c[2];
+    }
+
+  // The spin of the cell is carried by the lattice; grains' angular velocities are fluctuations
+  // about it. The relative velocity at a contact therefore sees only the stretching D of the
+  // affine field, and a rigid rotation of the cell produces no sliding.
+  const Mat3   D      = 0.5 * (L + L.transpose());
+  const Mat3   W      = 0.5 * (L - L.transpose());
+  const bool   spin   = W.squaredNorm() > 0.0;
+  const double k_n    = material.normal_stiffness;
+  const double mu     = material.friction;
+  const double k_t    = material.tangential_stiffness;
+  const double g_t    = material.tangential_viscosity;
+  const double step   = dt;
+  const double inv_dt = 1.0 / dt;
+
+  Mat3 s_contact = Mat3::Zero(), s_capillary = Mat3::Zero();
+  double st[6] = {0, 0, 0, 0, 0, 0};
+  double sum_f = 0.0;
+  std::int64_t n_contacts = 0, n_bridges = 0, n_sliding = 0;
+  (void)n;
+
+  for (std::size_t p = 0; p < pairs_.size(); ++p)
+    {
+      Pair &P = pairs_[p];
+      const Vec3   b    = g.x[P.j] + shift_table_[P.shift] - g.x[P.i];
+      const double d2   = b.squaredNorm();
+      const double rsum = g.r[P.i] + g.r[P.j];
+      bool bridged = false;
+      if constexpr (wet)
+        bridged = P.state & Pair::has_bridge;
+      if (d2 >= rsum * rsum && !bridged)
+        {
+          if (P.state)
+            {
+              P.state = 0;
+              P.u_t.setZero();
+            }
+          continue;
+        }
+      const double d   = std::sqrt(d2);
+      const Vec3   nrm = b / d;
+      const double gap = d - rsum;
+      Vec3 force = Vec3::Zero(); // on j
+
+      if (gap < 0.0)
+        {
+          // Lever arms meet at one point (l_i + l_j = |b|): rigid motions give zero v_rel.
+          const double li   = g.r[P.i] + 0.5 * gap;
+          const double lj   = g.r[P.j] + 0.5 * gap;
+          const Vec3   vrel = g.v[P.j] - g.v[P.i] + D * b - (li * g.w[P.i] + lj * g.w[P.j]).cross(nrm);
+          const double vn   = vrel.dot(nrm);
+          const double fn   = law::normal_spring_dashpot(k_n, P.gamma_n, gap, vn);
+          const Vec3   vs   = vrel - vn * nrm;
+          Vec3 ft;
+          bool slide;
+          if constexpr (tangential == TangentialLaw::cundall_strack)
+            {
+              if (spin)
+                P.u_t += step * (W * P.u_t);
+              slide = law::cundall_strack(k_t, mu, fn, nrm, vs, step, P.u_t, ft);
+            }
+          else
+            {
+              ft    = law::viscous_coulomb(g_t, mu, fn, vs);
+              slide = ft.squaredNorm() >= (mu * fn) * (mu * fn) * (1.0 - 1e-12) && fn > 0.0;
+            }
+          P.state = static_cast<std::uint8_t>((P.state & Pair::has_bridge) | Pair::in_contact |
+                                              (slide ? Pair::sliding : 0));
+          force = fn * nrm + ft;
+          const Vec3 nxf = nrm.cross(ft);
+          g.t[P.i] -= li * nxf;
+          g.t[P.j] -= lj * nxf;
+          s_contact.noalias() -= force * b.transpose();
+          // Instantaneous response to a one-step strain increment: spring and dashpot.
+          const double kd = (k_n + P.gamma_n * inv_dt) * d2;
+          st[0] += kd * nrm[0] * nrm[0] * nrm[0] * nrm[0];
+          st[1] += kd * nrm[1] * nrm[1] * nrm[1] * nrm[1];
+          st[2] += kd * nrm[2] * nrm[2] * nrm[2] * nrm[2];
+          st[3] += kd * nrm[1] * nrm[1] * nrm[2] * nrm[2];
+          st[4] += kd * nrm[0] * nrm[0] * nrm[2] * nrm[2];
+          st[5] += kd * nrm[0] * nrm[0] * nrm[1] * nrm[1];
+          sum_f += force.norm();
+          ++n_contacts;
+          n_sliding += slide;
+        }
+      else
+        {
+          P.state &= Pair::has_bridge;
+          P.u_t.setZero();
+        }
+
+      if constexpr (wet)
+        {
+          Bridge &B = bridges_[p];
+          if (P.state & Pair::has_bridge)
+            {
+              if (gap > B.law.rupture_distance)
+                {
+                  water.free += B.volume;
+                  B.volume = 0.0;
+                  P.state &= ~Pair::has_bridge;
+                  ++water.ruptured;
+                }
+            }
+          else if (gap <= 0.0 && water.share > 0.0 && water.free >= water.share * rsum)
+            {
+              B.volume = water.share * rsum;
+              water.free -= B.volume;
+              B.law = law::soulie_bridge(g.r[P.i], g.r[P.j], B.volume, material.surface_tension,
+                                         material.contact_angle);
+              P.state |= Pair::has_bridge;
+              ++water.formed;
+            }
+          if (P.state & Pair::has_bridge)
+            {
+              const Vec3 fc = law::capillary_force(B.law, gap) * nrm;
+              s_capillary.noalias() -= fc * b.transpose();
+              force += fc;
+              ++n_bridges;
+            }
+        }
+      g.f[P.j] += force;
+      g.f[P.i] -= force;
+    }
+
+  const double inv_v = 1.0 / volume();
+  stress_contact_    = s_contact * inv_v;
+  stress_capillary_  = s_capillary * inv_v;
+  for (int k = 0; k < 6; ++k)
+    stiffness_[k] = st[k] * inv_v;
+  sum_contact_force_ = sum_f;
+  n_contacts_ = n_contacts;
+  n_bridges_  = n_bridges;
+  n_sliding_  = n_sliding;
+}
+
+void PeriodicCell::integrate()
+{
+  Grains &g = grains;
+  // Second-order map of dh/dt = L h: with a spin, I + L dt alone would grow the volume by
+  // (omega dt)^2 per step, i.e. create stress out of a rigid rotation.
+  const Mat3   Ldt  = dt * L;
+  const Mat3   A    = Mat3::Identity() + Ldt + 0.5 * Ldt * Ldt;
+  const double step = dt;
+  const double alpha = local_damping;
+  double max_d2 = max_disp2_;
+  Mat3 kin = Mat3::Zero();
+  for (std::size_t i = 0; i < g.size(); ++i)
+    {
+      Vec3 f = g.f[i];
+      Vec3 t = g.t[i];
+      if (alpha > 0.0)
+        {
+          // Cundall's local non-viscous damping: removes a fraction alpha of the force's power
+          // whatever the velocity magnitude; only for relaxation phases (it is not physical).
+          for (int k = 0; k < 3; ++k)
+            {
+              f[k] -= alpha * std::abs(f[k]) * (g.v[i][k] > 0 ? 1.0 : (g.v[i][k] < 0 ? -1.0 : 0.0));
+              t[k] -= alpha * std::abs(t[k]) * (g.w[i][k] > 0 ? 1.0 : (g.w[i][k] < 0 ? -1.0 : 0.0));
+            }
+        }
+      g.v[i] += (step * g.inv_m[i]) * f;
+      g.w[i] += (step * g.inv_inertia[i]) * t;
+      const Vec3 dx = step * g.v[i];
+      g.x[i] = A * g.x[i] + dx;
+      x_at_build_[i] += dx; // fluctuating displacement since the last build
+      max_d2 = std::max(max_d2, x_at_build_[i].squaredNorm());
+      if (kinetic_stress)
+        kin.noalias() -= g.m[i] * g.v[i] * g.v[i].transpose();
+    }
+  max_disp2_ = max_d2;
+  h          = A * h;
+  strain += dt * 0.5 * (L + L.transpose());
+  time += dt;
+  ++step_count;
+  stress_kinetic_ = kinetic_stress ? Mat3(kin / volume()) : Mat3::Zero();
+}
+
+bool PeriodicCell::needs_rebuild() const
+{
+  // A pair outside the list was farther than R_i + R_j + range + skin at the last build. Its
+  // distance has since shrunk by at most twice the largest fluctuating displacement plus the
+  // affine change |F_rel - I| * (cut-off): rebuild before that can eat the skin.
+  const Mat3   Frel = h * h_at_build_.inverse() - Mat3::Identity();
+  const double cut  = 2.0 * r_max_ + range_ + skin_;
+  return 2.0 * std::sqrt(max_disp2_) + Frel.norm() * cut > 0.9 * skin_;
+}
+
+void PeriodicCell::rebuild_neighbours()
+{
+  // 1. Lattice reduction: the same periodic lattice in a basis with the least skew, so that the
+  //    cell stays searchable at any shear strain (a Lees-Edwards-like flip in 3D).
+  Eigen::Matrix3i M = Eigen::Matrix3i::Identity();
+  for (int sweep = 0; sweep < 16; ++sweep)
+    {
+      bool changed = false;
+      for (int a = 0; a < 3; ++a)
+        for (int c = 0; c < 3; ++c)
+          {
+            if (a == c)
+              continue;
+            const double k = std::round(h.col(a).dot(h.col(c)) / h.col(c).squaredNorm());
+            if (k != 0.0)
+              {
+                h.col(a) -= k * h.col(c);
+                M.col(a) -= static_cast<int>(k) * M.col(c);
+                changed = true;
+              }
+          }
+      if (!changed)
+        break;
+    }
+  const Eigen::Matrix3i Minv = M.cast<double>().inverse().array().round().cast<int>().matrix();
+
+  // 2. Wrap positions into the reduced cell, remembering the integer offsets.
+  const Mat3 hinv = h.inverse();
+  std::vector<std::array<long, 3>> wrap(grains.size());
+  for (std::size_t i = 0; i < grains.size(); ++i)
+    {
+      const Vec3 s = hinv * grains.x[i];
+      for (int k = 0; k < 3; ++k)
+        wrap[i][k] = static_cast<long>(std::floor(s[k]));
+      grains.x[i] -= h.col(0) * wrap[i][0] + h.col(1) * wrap[i][1] + h.col(2) * wrap[i][2];
+    }
+
+  // 3. History of the old list, keyed in the new basis: n' = M^-1 n + w_j - w_i.
+  std::vector<std::pair<std::uint64_t, std::size_t>> old_keys;
+  old_keys.reserve(pairs_.size());
+  for (std::size_t p = 0; p < pairs_.size(); ++p)
+    {
+      const Pair &P = pairs_[p];
+      if (!P.state)
+        continue;
+      const auto c = shift_components(P.shift);
+      const Eigen::Vector3i nn = Minv * Eigen::Vector3i(c[0], c[1], c[2]);
+      std::array<long, 3> n;
+      bool representable = true;
+      for (int k = 0; k < 3; ++k)
+        {
+          n[k] = nn[k] + wrap[P.j][k] - wrap[P.i][k];
+          representable &= std::abs(n[k]) <= 7;
+        }
+      if (representable)
+        old_keys.emplace_back(pair_key(P.i, P.j, n), p);
+    }
+  std::sort(old_keys.begin(), old_keys.end());
+  std::vector<Pair>   old_pairs   = std::move(pairs_);
+  std::vector<Bridge> old_bridges = std::move(bridges_);
+  pairs_.clear();
+  bridges_.clear();
+
+  build_list();
+
+  if (material.capillary)
+    bridges_.assign(pairs_.size(), Bridge{});
+  std::vector<char> transferred(old_pairs.size(), 0);
+  for (std::size_t p = 0; p < pairs_.size(); ++p)
+    {
+      Pair &P = pairs_[p];
+      const auto c = shift_components(P.shift);
+      const auto key = pair_key(P.i, P.j, {c[0], c[1], c[2]});
+      auto it = std::lower_bound(old_keys.begin(), old_keys.end(), std::make_pair(key, std::size_t(0)));
+      if (it != old_keys.end() && it->first == key)
+        {
+          const Pair &O = old_pairs[it->second];
+          P.state = O.state;
+          P.u_t   = O.u_t;
+          if (material.capillary && it->second < old_bridges.size())
+            bridges_[p] = old_bridges[it->second];
+          transferred[it->second] = 1;
+        }
+    }
+  // A bridge that found no pair is beyond the search range, hence beyond its rupture distance:
+  // its water goes back to the free water rather than vanishing.
+  for (std::size_t p = 0; p < old_bridges.size(); ++p)
+    if (!transferred[p] && (old_pairs[p].state & Pair::has_bridge))
+      {
+        water.free += old_bridges[p].volume;
+        ++water.ruptured;
+      }
+  ++n_rebuilds_;
+}
+
+void PeriodicCell::build_list()
+{
+  const std::size_t n = grains.size();
+  const double cut = 2.0 * r_max_ + range_ + skin_;
+  const double vol = volume();
+  int nb[3];
+  for (int k = 0; k < 3; ++k)
+    {
+      const double height = vol / h.col((k + 1) % 3).cross(h.col((k + 2) % 3)).norm();
+      if (height < cut)
+        throw RunError("periodic cell too thin: height " + std::to_string(height) +
+                       " m along lattice vector " + std::to_string(k) +
+                       " is below the interaction cut-off " + std::to_string(cut) +
+                       " m (largest diameter + bridge range + skin); use more grains");
+      nb[k] = std::min(64, static_cast<int>(height / cut));
+    }
+  const Mat3 hinv = h.inverse();
+  std::vector<int> bin_of(n);
+  std::vector<int> count(nb[0] * nb[1] * nb[2] + 1, 0);
+  std::vector<std::array<int, 3>> coord(n);
+  for (std::size_t i = 0; i < n; ++i)
+    {
+      const Vec3 s = hinv * grains.x[i];
+      for (int k = 0; k < 3; ++k)
+        coord[i][k] = std::clamp(static_cast<int>(s[k] * nb[k]), 0, nb[k] - 1);
+      bin_of[i] = (coord[i][0] * nb[1] + coord[i][1]) * nb[2] + coord[i][2];
+      ++count[bin_of[i] + 1];
+    }
+  std::partial_sum(count.begin(), count.end(), count.begin());
+  std::vector<int> sorted(n);
+  {
+    std::vector<int> fill(count.begin(), count.end() - 1);
+    for (std::size_t i = 0; i < n; ++i)
+      sorted[fill[bin_of[i]]++] = static_cast<int>(i);
+  }
+
+  const double extra = range_ + skin_;
+  for (std::size_t i = 0; i < n; ++i)
+    {
+      for (int d0 = -1; d0 <= 1; ++d0)
+        for (int d1 = -1; d1 <= 1; ++d1)
+          for (int d2 = -1; d2 <= 1; ++d2)
+            {
+              const int d[3] = {d0, d1, d2};
+              int bc[3], sh[3];
+              for (int k = 0; k < 3; ++k)
+                {
+                  const int c = coord[i][k] + d[k];
+                  bc[k] = ((c % nb[k]) + nb[k]) % nb[k];
+                  sh[k] = (c - bc[k]) / nb[k];
+                }
+              const int bin = (bc[0] * nb[1] + bc[1]) * nb[2] + bc[2];
+              const std::uint8_t shift = static_cast<std::uint8_t>(9 * (sh[0] + 1) + 3 * (sh[1] + 1) + (sh[2] + 1));
+              const Vec3 sv = h.col(0) * sh[0] + h.col(1) * sh[1] + h.col(2) * sh[2];
+              for (int q = count[bin]; q < count[bin + 1]; ++q)
+                {
+                  const int j = sorted[q];
+                  if (j <= static_cast<int>(i))
+                    continue;
+                  const Vec3   b   = grains.x[j] + sv - grains.x[i];
+                  const double lim = grains.r[i] + grains.r[j] + extra;
+                  if (b.squaredNorm() < lim * lim)
+                    {
+                      Pair P;
+                      P.i = static_cast<std::int32_t>(i);
+                      P.j = j;
+                      P.shift = shift;
+                      P.gamma_n = law::normal_damping(material.damping_ratio, grains.m[i], grains.m[j],
+                                                      material.normal_stiffness);
+                      pairs_.push_back(P);
+                    }
+                }
+            }
+    }
+  x_at_build_.assign(n, Vec3::Zero());
+  max_disp2_  = 0.0;
+  h_at_build_ = h;
+}
+
+double PeriodicCell::unbalanced_force_ratio() const
+{
+  if (n_contacts_ == 0 || sum_contact_force_ <= 0.0)
+    return 0.0;
+  double sum_net = 0.0;
+  for (const auto &f : grains.f)
+    sum_net += f.norm();
+  return (sum_net / grains.size()) / (sum_contact_force_ / n_contacts_);
+}
+
+double PeriodicCell::kinetic_energy() const
+{
+  double e = 0.0;
+  for (std::size_t i = 0; i < grains.size(); ++i)
+    e += 0.5 * grains.m[i] * grains.v[i].squaredNorm() +
+         0.5 / grains.inv_inertia[i] * grains.w[i].squaredNorm();
+  return e;
+}
+
+double PeriodicCell::elastic_energy() const
+{
+  double e = 0.0;
+  for (const auto &P : pairs_)
+    {
+      const double gap = branch(P).norm() - grains.r[P.i] - grains.r[P.j];
+      if (gap < 0.0)
+        e += 0.5 * material.normal_stiffness * gap * gap;
+      if (material.tangential_law == TangentialLaw::cundall_strack)
+        e += 0.5 * material.tangential_stiffness * P.u_t.squaredNorm();
+    }
+  return e;
+}
+
+double PeriodicCell::water_in_bridges() const
+{
+  double v = 0.0;
+  for (std::size_t p = 0; p < bridges_.size(); ++p)
+    if (pairs_[p].state & Pair::has_bridge)
+      v += bridges_[p].volume;
+  return v;
+}
+
+void PeriodicCell::set_water_content(double w)
+{
+  if (!(w >= 0.0) || !std::isfinite(w))
+    throw InputError("water content = " + std::to_string(w) + " is not allowed: it must be >= 0");
+  material.capillary = true;
+  if (bridges_.size() != pairs_.size())
+    bridges_.assign(pairs_.size(), Bridge{});
+  const double total = w * material.density * solid_volume() / material.water_density;
+  const bool   already_wet = water.total > 0.0 && water_in_bridges() > 0.0;
+  if (already_wet)
+    {
+      const double scale = total / water.total;
+      for (std::size_t p = 0; p < pairs_.size(); ++p)
+        if (pairs_[p].state & Pair::has_bridge)
+          {
+            bridges_[p].volume *= scale;
+            refresh_bridge(p);
+          }
+      water.free *= scale;
+      water.share *= scale;
+    }
+  else
+    {
+      // Global management of the seed paper: all water over the current contacts, V_b ∝ R_i + R_j.
+      double sum_radii = 0.0;
+      for (const auto &P : pairs_)
+        if (branch(P).norm() <= grains.r[P.i] + grains.r[P.j])
+          sum_radii += grains.r[P.i] + grains.r[P.j];
+      water.free  = total;
+      water.share = sum_radii > 0.0 ? total / sum_radii : 0.0;
+      for (std::size_t p = 0; p < pairs_.size(); ++p)
+        {
+          Pair &P = pairs_[p];
+          const double rsum = grains.r[P.i] + grains.r[P.j];
+          if (water.share > 0.0 && branch(P).norm() <= rsum)
+            {
+              bridges_[p].volume = water.share * rsum;
+              water.free -= bridges_[p].volume;
+              P.state |= Pair::has_bridge;
+              refresh_bridge(p);
+            }
+        }
+      if (water.free < 0.0) // round-off of the sum
+        water.free = 0.0;
+    }
+  water.total   = total;
+  water.content = w;
+  if (w == 0.0)
+    {
+      for (auto &P : pairs_)
+        P.state &= ~Pair::has_bridge;
+      water = WaterState{};
+      material.capillary = false;
+      bridges_.clear();
+    }
+  update_range();
+  rebuild_neighbours();
+}
+
+void PeriodicCell::refresh_bridge(std::size_t p)
+{
+  const Pair &P = pairs_[p];
+  bridges_[p].law = law::soulie_bridge(grains.r[P.i], grains.r[P.j], bridges_[p].volume,
+                                       material.surface_tension, material.contact_angle);
+}
+
+} // namespace meniscus::dem

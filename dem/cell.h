@@ -1,0 +1,212 @@
+// The periodic deformable DEM cell: the object every Gauss point owns and `meniscus rve` drives.
+//
+// Kinematics (as in YADE's Cell, with fluctuations kept apart from the affine field):
+//   cell matrix h (columns are the lattice vectors), imposed velocity gradient L:
+//     dh/dt = L h,   x_i(t+dt) = A x_i(t) + v_i dt,  A = I + L dt + (L dt)^2 / 2,
+//   v_i is the fluctuation of grain i about the affine field L x, omega_i its angular velocity
+//   about the cell spin. The same map A moves grains and lattice, so a periodic image
+//   x_j + h n stays exactly consistent with its original.
+// Time integration: leapfrog (symplectic Euler), forces at x_n and v_{n-1/2}. The co-moving-frame
+// terms -L v_i and -L^2 x_i of the fluctuation equation of motion are neglected: they are
+// O(I^2) at the inertial numbers I < 1e-2 of quasi-static loading (documented in doc/dem.md).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dem/pair_laws.h"
+#include "dem/types.h"
+
+namespace meniscus::dem
+{
+
+enum class TangentialLaw
+{
+  viscous_coulomb, ///< seed paper eq. 2 (no spring)
+  cundall_strack   ///< incremental spring with Coulomb cap
+};
+
+/// Grain-grain interaction parameters, SI units. Mixed once per scene (one material).
+struct Material
+{
+  double density          = 2600.0;     ///< grain density rho_s [kg/m^3]
+  double normal_stiffness = 1e4;        ///< k_n [N/m]
+  double damping_ratio    = 0.2154;     ///< zeta of the normal dashpot [-] (e = 0.5)
+  double friction         = 0.4;        ///< mu, Coulomb coefficient [-]
+  TangentialLaw tangential_law = TangentialLaw::cundall_strack;
+  double tangential_stiffness = 2.0 / 7.0 * 1e4; ///< k_t [N/m] (Cundall-Strack)
+  double tangential_viscosity = 0.0;    ///< gamma_t [N s/m] (viscous Coulomb)
+  bool   capillary        = false;      ///< capillary bridges on/off
+  double surface_tension  = 0.073;      ///< gamma [N/m]
+  double contact_angle    = 0.0;        ///< theta [rad]
+  double water_density    = 1000.0;     ///< rho_w [kg/m^3]
+};
+
+/// Grains as structure of arrays; x are Cartesian positions of the representative images.
+struct Grains
+{
+  std::vector<Vec3>   x, v, w, f, t;
+  std::vector<double> r, m, inv_m, inv_inertia;
+
+  std::size_t size() const { return r.size(); }
+  void        add(const Vec3 &pos, double radius, double density);
+  void        clear_motion();
+};
+
+/// One entry of the Verlet list: a pair (i < j) with the image shift n of j, and its history.
+struct Pair
+{
+  enum : std::uint8_t
+  {
+    in_contact = 1,
+    sliding    = 2,
+    has_bridge = 4
+  };
+  std::int32_t i = 0, j = 0;
+  std::uint8_t shift = 13; ///< index of n in {-1,0,1}^3: 9(n0+1) + 3(n1+1) + (n2+1)
+  std::uint8_t state = 0;
+  double       gamma_n = 0.0; ///< normal damping of this pair [N s/m]
+  Vec3         u_t = Vec3::Zero(); ///< Cundall-Strack elastic tangential displacement [m]
+};
+
+/// Liquid bridge of pair p (parallel to the pair list; only allocated in wet scenes).
+struct Bridge
+{
+  law::CapillaryBridge law{};
+  double               volume = 0.0; ///< [m^3]
+};
+
+/// How the water volume is shared between bridges. Total water (bridges + free water) is
+/// always conserved; see set_water_content().
+struct WaterState
+{
+  double total   = 0.0; ///< V_w = w rho_s V_solid / rho_w [m^3]
+  double free    = 0.0; ///< water not in any bridge (returned by broken bridges) [m^3]
+  double share   = 0.0; ///< volume per unit (R_i + R_j) given to a bond [m^3/m]
+  double content = 0.0; ///< w, mass of water over mass of grains [-]
+  std::int64_t formed = 0, ruptured = 0;
+};
+
+/// Per-phase wall time, accumulated [s].
+struct PhaseTimes
+{
+  double search = 0.0, forces = 0.0, integration = 0.0;
+};
+
+class PeriodicCell
+{
+public:
+  Grains     grains;
+  Material   material;
+  Mat3       h = Mat3::Identity();     ///< lattice vectors as columns [m]
+  Mat3       L = Mat3::Zero();         ///< velocity gradient applied in the next step [1/s]
+  Mat3       strain = Mat3::Zero();    ///< accumulated small-strain measure, sum sym(L) dt [-]
+  double     time   = 0.0;             ///< [s]
+  std::int64_t step_count = 0;
+  double     dt = 0.0;                 ///< time step [s]
+  double     local_damping = 0.0;      ///< Cundall non-viscous damping alpha [-], 0 = off
+  double     skin_factor   = 0.15;     ///< Verlet skin as a fraction of the mean diameter [-]
+  bool       kinetic_stress = false;   ///< add -sum m v v / V to the stress
+  WaterState water;
+  PhaseTimes times;
+
+  /// Stable time step estimate sqrt(m_min / k_n) [s] (the collision time is pi times it).
+  double critical_time_step() const;
+  /// Sets dt = factor * sqrt(m_min / k_n). A factor above 0.3 is refused unless forced:
+  /// leapfrog on the stiffest pair is stable up to 2 sqrt(m_eff/k) but accuracy of dissipation
+  /// and of the tangential springs degrades well before.
+  void set_time_step_factor(double factor, bool force = false);
+
+  /// Prepares pair parameters and the neighbour list. Call after changing grains or material.
+  void initialize();
+
+  /// Advances n steps with the current L.
+  void run(std::int64_t n);
+
+  double volume() const { return std::abs(h.determinant()); }
+  double solid_volume() const;
+  double solid_fraction() const { return solid_volume() / volume(); }
+
+  /// Stress of the last step, tension positive [Pa]: total, contact part, capillary part.
+  /// sigma = -(1/V) sum_c f^c (x) l^c over contacts and bridges (Love-Weber), f the force on j,
+  /// l = x_j + h n - x_i; plus -(1/V) sum m v (x) v when kinetic_stress is set.
+  Mat3 stress() const { return stress_contact_ + stress_capillary_ + stress_kinetic_; }
+  const Mat3 &stress_contact() const { return stress_contact_; }
+  const Mat3 &stress_capillary() const { return stress_capillary_; }
+  /// Instantaneous normal-contact stiffness of the packing over one step, for each symmetric
+  /// strain component in Voigt order xx yy zz yz xz xy: (1/V) sum (k_n + gamma_n/dt) |l|^2
+  /// (n_a n_b)^2 [Pa]. The dashpot term matters: at servo rates it dominates the response of
+  /// the stress to a change of strain rate, and a servo that ignores it oscillates step by step.
+  const std::array<double, 6> &contact_stiffness() const { return stiffness_; }
+
+  std::int64_t n_contacts() const { return n_contacts_; }
+  std::int64_t n_bridges() const { return n_bridges_; }
+  std::int64_t n_sliding() const { return n_sliding_; }
+  std::int64_t n_rebuilds() const { return n_rebuilds_; }
+  const std::vector<Pair> &pairs() const { return pairs_; }
+  const std::vector<Bridge> &bridges() const { return bridges_; }
+  /// Image shift vector h n of a pair.
+  Vec3 shift_vector(const Pair &p) const;
+  /// Branch vector x_j + h n - x_i of a pair.
+  Vec3 branch(const Pair &p) const
+  {
+    return grains.x[p.j] + shift_vector(p) - grains.x[p.i];
+  }
+
+  /// Unbalanced force ratio: mean |net force| over mean |contact force| (0 when no contact).
+  double unbalanced_force_ratio() const;
+  double kinetic_energy() const;
+  /// Elastic energy in normal and tangential springs [J].
+  double elastic_energy() const;
+  /// Total volume of water held in bridges [m^3].
+  double water_in_bridges() const;
+
+  /// Water content w = m_w / m_s. Bridges form on every current contact, volume shared in
+  /// proportion to R_i + R_j (the seed paper's global management). On a cell that is already
+  /// wet, every bridge and the free water are scaled by w_new / w_old (wetting or drying at
+  /// the current structure). Later bridges form on contact with the share q (R_i + R_j) taken
+  /// from the free water, or do not form when the free water is short; broken bridges give
+  /// their volume back to it. Total water is conserved to round-off.
+  void set_water_content(double w);
+
+  /// Re-maps the lattice to a near-orthogonal basis (unimodular change of the columns of h),
+  /// wraps positions and rebuilds the neighbour list. Physics is unchanged.
+  void rebuild_neighbours();
+
+  /// Largest distance beyond contact at which a pair can interact (bridge rupture) [m].
+  double interaction_range() const { return range_; }
+
+  /// Exact state I/O (hexadecimal floats): see doc/formats.md. Throws InputError on a bad file.
+  void save(const std::string &filename) const;
+  void load(const std::string &filename);
+
+private:
+  template <TangentialLaw law, bool wet>
+  void compute_forces();
+  void integrate();
+  bool needs_rebuild() const;
+  void build_list();
+  void update_range();
+  void refresh_bridge(std::size_t p);
+
+  std::vector<Pair>   pairs_;
+  std::vector<Bridge> bridges_;
+  std::vector<Vec3>   x_at_build_;
+  Mat3                h_at_build_ = Mat3::Identity();
+  double              max_disp2_  = 0.0;
+  double              range_      = 0.0;
+  double              skin_       = 0.0;
+  double              r_max_      = 0.0;
+  double              zeta_cached_ = 0.0;
+  Mat3                stress_contact_   = Mat3::Zero();
+  Mat3                stress_capillary_ = Mat3::Zero();
+  Mat3                stress_kinetic_   = Mat3::Zero();
+  std::array<double, 6> stiffness_{};
+  double              sum_contact_force_ = 0.0;
+  std::int64_t        n_contacts_ = 0, n_bridges_ = 0, n_sliding_ = 0, n_rebuilds_ = 0;
+  std::array<Vec3, 27> shift_table_;
+};
+
+} // namespace meniscus::dem

@@ -1,0 +1,264 @@
+#include "dem/packing.h"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "dem/io.h"
+
+namespace meniscus::dem
+{
+Random::Random(std::uint64_t seed)
+{
+  // splitmix64 to seed xoroshiro128+
+  auto next = [&seed]() {
+    std::uint64_t z = (seed += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  state_[0] = next();
+  state_[1] = next();
+}
+
+double Random::uniform()
+{
+  const std::uint64_t s0 = state_[0];
+  std::uint64_t       s1 = state_[1];
+  const std::uint64_t result = s0 + s1;
+  s1 ^= s0;
+  state_[0] = ((s0 << 24) | (s0 >> 40)) ^ s1 ^ (s1 << 16);
+  state_[1] = (s1 << 37) | (s1 >> 27);
+  return static_cast<double>(result >> 11) * 0x1.0p-53;
+}
+
+double Random::normal()
+{
+  // Box-Muller; one value per call keeps the stream simple to reason about.
+  const double u1 = 1.0 - uniform();
+  const double u2 = uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * law::pi * u2);
+}
+
+std::vector<double> sample_diameters(const SizeSpec &spec, std::size_t n, Random &rng)
+{
+  std::vector<double> d;
+  d.reserve(n);
+  if (spec.kind != SizeDistribution::list)
+    {
+      if (!(spec.d_min > 0.0) || !(spec.d_max >= spec.d_min))
+        throw InputError("grain diameters: need 0 < minimum diameter <= maximum diameter, got [" +
+                         std::to_string(spec.d_min) + ", " + std::to_string(spec.d_max) + "] m");
+    }
+  switch (spec.kind)
+    {
+      case SizeDistribution::uniform:
+        for (std::size_t k = 0; k < n; ++k)
+          d.push_back(spec.d_min + (spec.d_max - spec.d_min) * rng.uniform());
+        break;
+      case SizeDistribution::uniform_volume:
+        {
+          const double a = 1.0 / (spec.d_min * spec.d_min), b = 1.0 / (spec.d_max * spec.d_max);
+          for (std::size_t k = 0; k < n; ++k)
+            d.push_back(1.0 / std::sqrt(a - rng.uniform() * (a - b)));
+          break;
+        }
+      case SizeDistribution::lognormal:
+        {
+          if (!(spec.median > 0.0) || !(spec.sigma >= 0.0))
+            throw InputError("lognormal diameters: median must be > 0 m and sigma >= 0");
+          std::size_t tries = 0;
+          while (d.size() < n)
+            {
+              const double x = spec.median * std::exp(spec.sigma * rng.normal());
+              if (x >= spec.d_min && x <= spec.d_max)
+                d.push_back(x);
+              if (++tries > 1000 * n + 1000)
+                throw InputError("lognormal diameters: [minimum, maximum] diameter keeps too few samples");
+            }
+          break;
+        }
+      case SizeDistribution::list:
+        {
+          std::ifstream is(spec.list_file);
+          if (!is)
+            throw InputError("diameter list '" + spec.list_file + "' cannot be opened");
+          std::string line;
+          int lineno = 0;
+          std::vector<double> pool;
+          while (std::getline(is, line))
+            {
+              ++lineno;
+              const auto hash = line.find('#');
+              if (hash != std::string::npos)
+                line.resize(hash);
+              std::istringstream ls(line);
+              double v;
+              if (!(ls >> v))
+                continue;
+              if (!(v > 0.0) || !std::isfinite(v))
+                throw InputError("diameter list '" + spec.list_file + "', line " + std::to_string(lineno) +
+                                 ": diameter " + std::to_string(v) + " must be a positive number [m]");
+              pool.push_back(v);
+            }
+          if (pool.empty())
+            throw InputError("diameter list '" + spec.list_file + "' holds no diameter");
+          for (std::size_t k = 0; k < n; ++k)
+            d.push_back(pool[k % pool.size()]);
+          break;
+        }
+    }
+  std::sort(d.begin(), d.end(), std::greater<double>());
+  return d;
+}
+
+void make_gas(PeriodicCell &cell, const std::vector<double> &diameters, double density,
+              double phi0, Random &rng)
+{
+  if (!(phi0 > 0.0 && phi0 <= 0.45))
+    throw InputError("initial solid fraction = " + std::to_string(phi0) +
+                     " is not allowed: random insertion needs (0, 0.45]");
+  double vs = 0.0;
+  for (double d : diameters)
+    vs += law::pi / 6.0 * d * d * d;
+  const double side = std::cbrt(vs / phi0);
+  cell.h = side * Mat3::Identity();
+  cell.grains = Grains{};
+  // Insertion on a coarse grid of buckets keeps the overlap check local.
+  const double dmax  = diameters.front();
+  const int    nb    = std::max(1, static_cast<int>(side / dmax));
+  const double bsize = side / nb;
+  std::vector<std::vector<int>> bucket(static_cast<std::size_t>(nb) * nb * nb);
+  auto bucket_of = [&](double c) { return std::clamp(static_cast<int>(c / bsize), 0, nb - 1); };
+  for (double d : diameters)
+    {
+      const double r = 0.5 * d;
+      bool placed = false;
+      for (int attempt = 0; attempt < 20000 && !placed; ++attempt)
+        {
+          const Vec3 p(side * rng.uniform(), side * rng.uniform(), side * rng.uniform());
+          const int  b[3] = {bucket_of(p[0]), bucket_of(p[1]), bucket_of(p[2])};
+          bool ok = true;
+          for (int a = -1; a <= 1 && ok; ++a)
+            for (int c = -1; c <= 1 && ok; ++c)
+              for (int e = -1; e <= 1 && ok; ++e)
+                {
+                  const int q = ((b[0] + a + nb) % nb * nb + (b[1] + c + nb) % nb) * nb + (b[2] + e + nb) % nb;
+                  for (int j : bucket[q])
+                    {
+                      Vec3 dx = cell.grains.x[j] - p;
+                      for (int k = 0; k < 3; ++k)
+                        dx[k] -= side * std::round(dx[k] / side);
+                      const double lim = cell.grains.r[j] + r;
+                      if (dx.squaredNorm() < lim * lim)
+                        {
+                          ok = false;
+                          break;
+                        }
+                    }
+                }
+          if (ok)
+            {
+              bucket[(b[0] * nb + b[1]) * nb + b[2]].push_back(static_cast<int>(cell.grains.size()));
+              cell.grains.add(p, r, density);
+              placed = true;
+            }
+        }
+      if (!placed)
+        throw InputError("cannot insert grain " + std::to_string(cell.grains.size()) + " of diameter " +
+                         std::to_string(d) + " m at initial solid fraction " + std::to_string(phi0) +
+                         ": lower it");
+    }
+}
+
+void write_sphere_list(const PeriodicCell &cell, const std::string &path)
+{
+  std::ostringstream os;
+  os.precision(17);
+  os << "# cell";
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      os << ' ' << cell.h(a, b);
+  os << "\n# x y z r [m]\n";
+  for (std::size_t i = 0; i < cell.grains.size(); ++i)
+    os << cell.grains.x[i][0] << ' ' << cell.grains.x[i][1] << ' ' << cell.grains.x[i][2] << ' '
+       << cell.grains.r[i] << '\n';
+  io::write_file_atomically(path, os.str());
+}
+
+void read_sphere_list(PeriodicCell &cell, const std::string &path, double density)
+{
+  std::ifstream is(path);
+  if (!is)
+    throw InputError("sphere list '" + path + "' cannot be opened");
+  Grains g;
+  Mat3   h = Mat3::Zero();
+  bool   have_cell = false;
+  Vec3   lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  std::string line;
+  int lineno = 0;
+  while (std::getline(is, line))
+    {
+      ++lineno;
+      if (line.rfind("# cell", 0) == 0)
+        {
+          std::istringstream ls(line.substr(6));
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b)
+              if (!(ls >> h(a, b)))
+                throw InputError("sphere list '" + path + "', line " + std::to_string(lineno) +
+                                 ": '# cell' needs 9 numbers (the cell matrix, row by row, m)");
+          have_cell = true;
+          continue;
+        }
+      const auto hash = line.find('#');
+      if (hash != std::string::npos)
+        line.resize(hash);
+      std::istringstream ls(line);
+      Vec3   x;
+      double r;
+      if (!(ls >> x[0]))
+        continue;
+      if (!(ls >> x[1] >> x[2] >> r))
+        throw InputError("sphere list '" + path + "', line " + std::to_string(lineno) +
+                         ": expected 4 numbers 'x y z r' [m]");
+      if (!(r > 0.0) || !x.allFinite() || !std::isfinite(r))
+        throw InputError("sphere list '" + path + "', line " + std::to_string(lineno) +
+                         ": radius " + std::to_string(r) + " must be positive and finite");
+      g.add(x, r, density);
+      lo = lo.cwiseMin(x - Vec3::Constant(r));
+      hi = hi.cwiseMax(x + Vec3::Constant(r));
+    }
+  if (g.size() < 2)
+    throw InputError("sphere list '" + path + "' holds fewer than 2 spheres");
+  if (!have_cell)
+    {
+      h = (hi - lo).asDiagonal();
+      for (auto &x : g.x)
+        x -= lo;
+    }
+  if (!(std::abs(h.determinant()) > 0.0))
+    throw InputError("sphere list '" + path + "': the cell matrix is singular");
+  cell.grains = std::move(g);
+  cell.h      = h;
+}
+
+double mean_diameter(const Grains &g)
+{
+  double s = 0.0;
+  for (double r : g.r)
+    s += 2.0 * r;
+  return s / g.size();
+}
+
+double polydispersity_factor(const Grains &g)
+{
+  double s3 = 0.0;
+  for (double r : g.r)
+    s3 += 8.0 * r * r * r;
+  const double d = mean_diameter(g);
+  return d * d * d / (s3 / g.size());
+}
+} // namespace meniscus::dem

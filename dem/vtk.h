@@ -1,0 +1,16 @@
+// ParaView output of a cell: grains as points (open with the "Point Gaussian" representation,
+// scale by "radius") and the interaction network as lines.
+#pragma once
+
+#include <string>
+
+#include "dem/cell.h"
+
+namespace meniscus::dem
+{
+/// Grains: radius [m], velocity (fluctuation) [m/s], force [N]. Written atomically.
+void write_grains_vtu(const PeriodicCell &cell, const std::string &path);
+/// Contacts and bridges as lines from x_i to the image of x_j; cell data: kind (1 contact,
+/// 2 bridge, 3 both), normal force [N] (positive repulsive), bridge volume [m^3].
+void write_network_vtu(const PeriodicCell &cell, const std::string &path);
+} // namespace meniscus::dem

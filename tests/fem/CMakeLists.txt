@@ -1,0 +1,1 @@
+# finite-element tests (added with issue 4)

@@ -1,0 +1,1 @@
+# DEM unit tests

@@ -1,1 +1,3 @@
-# command-line tests
+# Command-line behaviour: exit codes and messages on bad input.
+add_test(NAME cli_errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh $<TARGET_FILE:meniscus>)
+set_tests_properties(cli_errors PROPERTIES LABELS "regression")

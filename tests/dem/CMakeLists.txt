@@ -1,1 +1,5 @@
-# DEM unit tests
+# DEM engine tests: closed-form pair laws, periodic-cell invariances, preparation, exact restart.
+meniscus_add_gtest(dem_pair_laws LABELS unit SOURCES test_pair_laws.cc LIBS dem)
+meniscus_add_gtest(dem_two_grains LABELS unit SOURCES test_two_grains.cc LIBS dem)
+meniscus_add_gtest(dem_periodic_cell LABELS unit SOURCES test_periodic_cell.cc LIBS dem)
+meniscus_add_gtest(dem_packing LABELS regression SOURCES test_packing.cc LIBS dem)

@@ -1,0 +1,186 @@
+// Invariances of the periodic cell and correctness of its neighbour search.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <tuple>
+
+#include "common.h"
+
+using namespace meniscus::dem;
+using namespace meniscus::dem::testing;
+
+namespace
+{
+double stress_scale(const PeriodicCell &c) { return std::abs(mean_pressure(c.stress())); }
+
+// Every image pair within `cut` of each other, by brute force over image shifts n in
+// [-K, K]^3 of the lattice `h` (any basis of the lattice will do if K is large enough).
+std::set<std::tuple<int, int, long, long, long>> brute_force_pairs(const PeriodicCell &c, const Mat3 &h, int K,
+                                                                  double extra)
+{
+  std::set<std::tuple<int, int, long, long, long>> out;
+  const auto &g = c.grains;
+  for (std::size_t i = 0; i < g.size(); ++i)
+    for (std::size_t j = i + 1; j < g.size(); ++j)
+      for (int a = -K; a <= K; ++a)
+        for (int b = -K; b <= K; ++b)
+          for (int d = -K; d <= K; ++d)
+            {
+              const Vec3 l = g.x[j] + h * Vec3(a, b, d) - g.x[i];
+              const double lim = g.r[i] + g.r[j] + extra;
+              if (l.squaredNorm() < lim * lim)
+                {
+                  // identify the image by its Cartesian branch, rounded (basis independent)
+                  out.emplace(int(i), int(j), std::lround(l[0] * 1e9), std::lround(l[1] * 1e9), std::lround(l[2] * 1e9));
+                }
+            }
+  return out;
+}
+
+std::set<std::tuple<int, int, long, long, long>> listed_pairs(const PeriodicCell &c, double extra)
+{
+  std::set<std::tuple<int, int, long, long, long>> out;
+  for (const auto &p : c.pairs())
+    {
+      const Vec3 l = c.branch(p);
+      const double lim = c.grains.r[p.i] + c.grains.r[p.j] + extra;
+      if (l.squaredNorm() < lim * lim)
+        out.emplace(p.i, p.j, std::lround(l[0] * 1e9), std::lround(l[1] * 1e9), std::lround(l[2] * 1e9));
+    }
+  return out;
+}
+} // namespace
+
+TEST(PeriodicCell, TranslationChangesNothing)
+{
+  PeriodicCell a = loaded_packing();
+  PeriodicCell b = a;
+  Random rng(11);
+  const Vec3 shift = a.h * Vec3(rng.uniform(), rng.uniform(), rng.uniform()) * 3.7;
+  for (auto &x : b.grains.x)
+    x += shift;
+  b.rebuild_neighbours();
+  a.rebuild_neighbours();
+  a.run(50);
+  b.run(50);
+  const double s = stress_scale(a);
+  ASSERT_GT(s, 100.0);
+  EXPECT_LT((a.stress() - b.stress()).norm(), 1e-9 * s);
+  double fmax = 0, dmax = 0;
+  for (std::size_t i = 0; i < a.grains.size(); ++i)
+    {
+      fmax = std::max(fmax, a.grains.f[i].norm());
+      dmax = std::max(dmax, (a.grains.f[i] - b.grains.f[i]).norm());
+    }
+  EXPECT_LT(dmax, 1e-8 * fmax);
+}
+
+TEST(PeriodicCell, RigidRotationRotatesStressAndCreatesNone)
+{
+  PeriodicCell ref = loaded_packing();
+  PeriodicCell rot = ref;
+  const Vec3   axis = Vec3(1, 2, 3).normalized();
+  const double omega = 20.0; // rad/s
+  Mat3 W;
+  W << 0, -axis[2], axis[1], axis[2], 0, -axis[0], -axis[1], axis[0], 0;
+  rot.L = omega * W;
+  const int n = 5000;
+  ref.run(n);
+  rot.run(n);
+  const double angle = omega * n * rot.dt;
+  ASSERT_GT(angle, 0.05);
+  const Mat3 R = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+  const Mat3 expected = R * ref.stress() * R.transpose();
+  const double s = stress_scale(ref);
+  // The rotation is integrated to second order per step; the tangential springs follow the
+  // spin to first order: 1e-3 of p over a rotation of ~0.1 rad covers both.
+  EXPECT_LT((rot.stress() - expected).norm(), 1e-3 * s) << "angle " << angle;
+  EXPECT_NEAR(rot.volume(), ref.volume(), 1e-9 * ref.volume());
+}
+
+TEST(PeriodicCell, AffineStrainOfGasGivesNoStressNoFluctuation)
+{
+  PeriodicCell c;
+  Random rng(5);
+  SizeSpec sizes;
+  make_gas(c, sample_diameters(sizes, 100, rng), 2600, 0.05, rng);
+  c.set_time_step_factor(0.1);
+  c.initialize();
+  c.L << 0.3, 2.0, -0.5, 0.1, -0.2, 0.7, 0.4, -1.0, 0.1;
+  c.run(200); // strain ~ 1e-3: no grain can reach another at solid fraction 0.05
+  ASSERT_EQ(c.n_contacts(), 0);
+  EXPECT_EQ(c.stress().norm(), 0.0);
+  for (const auto &v : c.grains.v)
+    EXPECT_EQ(v.norm(), 0.0);
+}
+
+TEST(PeriodicCell, PairsAcrossFacesEdgesCorners)
+{
+  const double side = 0.01, r = 1e-3, eps = 0.1e-3;
+  // grain 0 near the origin; grain 1 near the face, edge or corner across the boundary
+  for (const Vec3 dir : {Vec3(1, 0, 0), Vec3(0, 1, 1), Vec3(1, 1, 1), Vec3(1, -1, 0)})
+    {
+      const Vec3 d = dir.normalized();
+      const Vec3 x0 = Vec3::Constant(0.5 * side) - 0.5 * side * dir + 0.5 * (2 * r - eps) * d;
+      Vec3 x1 = x0 - (2 * r - eps) * d; // overlapping by eps through the boundary
+      for (int k = 0; k < 3; ++k)
+        x1[k] = std::fmod(x1[k] + side, side);
+      PeriodicCell c = box_with({{x0, r}, {x1, r}}, side, 0.1);
+      c.initialize();
+      c.run(1);
+      EXPECT_EQ(c.n_contacts(), 1) << dir.transpose();
+      // repulsive force along the branch through the boundary
+      EXPECT_NEAR(c.grains.f[0].norm(), c.material.normal_stiffness * eps, 1e-6 * c.material.normal_stiffness * eps);
+      EXPECT_GT(c.grains.f[0].dot(d), 0.0);
+    }
+}
+
+TEST(PeriodicCell, NeighbourSearchMatchesBruteForceAtLargeShear)
+{
+  // Dense-ish gas sheared to gamma = 10 (and a general stretch-and-spin gradient): after every
+  // rebuild the list must hold every pair within R_i + R_j + range + skin.
+  for (int variant = 0; variant < 2; ++variant)
+    {
+      PeriodicCell c;
+      Random rng(9 + variant);
+      SizeSpec sizes;
+      sizes.d_min = variant ? 0.3e-3 : 1e-3; // size ratio up to ~6.7 in the second variant
+      make_gas(c, sample_diameters(sizes, 120, rng), 2600, 0.25, rng);
+      c.set_time_step_factor(0.1);
+      c.material.friction = 0.0;
+      c.initialize();
+      const Mat3 h0 = c.h;
+      if (variant == 0)
+        c.L(0, 1) = 10.0 / (2000 * c.dt);
+      else
+        c.L << 0.0, 1.5, 0.2, -0.5, 0.1, 0.3, 0.2, 0.8, -0.1, c.L /= 2000 * c.dt;
+      Mat3 F = Mat3::Identity();
+      const Mat3 Ldt = c.L * c.dt;
+      const Mat3 A = Mat3::Identity() + Ldt + 0.5 * Ldt * Ldt;
+      for (int k = 0; k < 2000; ++k)
+        {
+          c.run(1);
+          F = A * F;
+          if (k % 250 == 249)
+            {
+              // the reduced cell spans the lattice of the deformed original
+              const Mat3 M = c.h.inverse() * (F * h0);
+              EXPECT_LT((M - M.array().round().matrix()).norm(), 1e-6);
+              c.rebuild_neighbours();
+              const double extra = 0.5 * 0.15 * 2 * 1e-3 * 0.5; // well inside the skin
+              const auto bf = brute_force_pairs(c, F * h0, variant == 0 ? 12 : 8, extra);
+              const auto ls = listed_pairs(c, extra);
+              EXPECT_EQ(bf, ls) << "variant " << variant << " step " << k;
+            }
+        }
+      EXPECT_GT(c.n_rebuilds(), 10);
+    }
+}
+
+TEST(PeriodicCell, StressSymmetricAtEquilibrium)
+{
+  const PeriodicCell &c = loaded_packing();
+  const Mat3 s = c.stress();
+  EXPECT_LT((s - s.transpose()).norm(), 2e-2 * stress_scale(c));
+}

@@ -1,1 +1,4 @@
-
+# Benchmarks: programs that print their figures and write JSON to benchmarks/results/.
+# Run them through benchmarks/run.sh NAME (never as tests).
+add_executable(bench_dem_throughput dem_throughput.cc)
+target_link_libraries(bench_dem_throughput PRIVATE dem)

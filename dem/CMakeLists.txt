@@ -10,4 +10,5 @@ add_library(dem STATIC
   vtk.cc)
 target_include_directories(dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dem PUBLIC Eigen3::Eigen)
-target_compile_options(dem PRIVATE $<$<CONFIG:Release>:-O3>)
+# -fno-math-errno lets sqrt compile to one instruction (no errno branch); results unchanged.
+target_compile_options(dem PRIVATE $<$<CONFIG:Release>:-O3> -fno-math-errno)

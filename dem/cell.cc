@@ -166,6 +166,7 @@ void PeriodicCell::compute_forces()
   const double g_t    = material.tangential_viscosity;
   const double step   = dt;
   const double inv_dt = 1.0 / dt;
+  const bool   need_stiffness = compute_stiffness;
 
   Mat3 s_contact = Mat3::Zero(), s_capillary = Mat3::Zero();
   double st[6] = {0, 0, 0, 0, 0, 0};
@@ -192,7 +193,7 @@ void PeriodicCell::compute_forces()
           continue;
         }
       const double d   = std::sqrt(d2);
-      const Vec3   nrm = b / d;
+      const Vec3   nrm = b * (1.0 / d);
       const double gap = d - rsum;
       Vec3 force = Vec3::Zero(); // on j
 
@@ -225,15 +226,19 @@ void PeriodicCell::compute_forces()
           g.t[P.i] -= li * nxf;
           g.t[P.j] -= lj * nxf;
           s_contact.noalias() -= force * b.transpose();
-          // Instantaneous response to a one-step strain increment: spring and dashpot.
-          const double kd = (k_n + P.gamma_n * inv_dt) * d2;
-          st[0] += kd * nrm[0] * nrm[0] * nrm[0] * nrm[0];
-          st[1] += kd * nrm[1] * nrm[1] * nrm[1] * nrm[1];
-          st[2] += kd * nrm[2] * nrm[2] * nrm[2] * nrm[2];
-          st[3] += kd * nrm[1] * nrm[1] * nrm[2] * nrm[2];
-          st[4] += kd * nrm[0] * nrm[0] * nrm[2] * nrm[2];
-          st[5] += kd * nrm[0] * nrm[0] * nrm[1] * nrm[1];
-          sum_f += force.norm();
+          if (need_stiffness)
+            {
+              // Instantaneous response to a one-step strain increment: spring and dashpot.
+              const double kd = (k_n + P.gamma_n * inv_dt) * d2;
+              const Vec3   n2 = nrm.cwiseProduct(nrm);
+              st[0] += kd * n2[0] * n2[0];
+              st[1] += kd * n2[1] * n2[1];
+              st[2] += kd * n2[2] * n2[2];
+              st[3] += kd * n2[1] * n2[2];
+              st[4] += kd * n2[0] * n2[2];
+              st[5] += kd * n2[0] * n2[1];
+            }
+          sum_f += fn;
           ++n_contacts;
           n_sliding += slide;
         }
@@ -309,8 +314,8 @@ void PeriodicCell::integrate()
           // whatever the velocity magnitude; only for relaxation phases (it is not physical).
           for (int k = 0; k < 3; ++k)
             {
-              f[k] -= alpha * std::abs(f[k]) * (g.v[i][k] > 0 ? 1.0 : (g.v[i][k] < 0 ? -1.0 : 0.0));
-              t[k] -= alpha * std::abs(t[k]) * (g.w[i][k] > 0 ? 1.0 : (g.w[i][k] < 0 ? -1.0 : 0.0));
+              f[k] -= g.v[i][k] != 0.0 ? std::copysign(alpha * std::abs(f[k]), g.v[i][k]) : 0.0;
+              t[k] -= g.w[i][k] != 0.0 ? std::copysign(alpha * std::abs(t[k]), g.w[i][k]) : 0.0;
             }
         }
       g.v[i] += (step * g.inv_m[i]) * f;

@@ -109,6 +109,7 @@ public:
   double     local_damping = 0.0;      ///< Cundall non-viscous damping alpha [-], 0 = off
   double     skin_factor   = 0.15;     ///< Verlet skin as a fraction of the mean diameter [-]
   bool       kinetic_stress = false;   ///< add -sum m v v / V to the stress
+  bool       compute_stiffness = true; ///< accumulate contact_stiffness() (needed by servos)
   WaterState water;
   PhaseTimes times;
 
@@ -155,7 +156,7 @@ public:
     return grains.x[p.j] + shift_vector(p) - grains.x[p.i];
   }
 
-  /// Unbalanced force ratio: mean |net force| over mean |contact force| (0 when no contact).
+  /// Unbalanced force ratio: mean |net force| over mean normal contact force (0 when no contact).
   double unbalanced_force_ratio() const;
   double kinetic_energy() const;
   /// Elastic energy in normal and tangential springs [J].

@@ -67,25 +67,22 @@ inline Vec3 viscous_coulomb(double gamma_t, double mu, double f_n, const Vec3 &v
 
 /// Cundall & Strack (Geotechnique 29, 1979) incremental tangential spring with a Coulomb cap.
 /// The elastic displacement u_t is first carried with the contact: projected on the current
-/// tangent plane with its length kept (the plane turns with the pair), then
+/// tangent plane (the plane turns with the pair; the length lost is second order in the
+/// rotation per step, and the caller rotates u_t with the cell spin), then
 ///   u_t += v_s dt,   f_t = -k_t u_t,   |f_t| <= mu f_n  (u_t shortened on the cap).
 /// Returns true when the contact slides. u_t is the pair's history.
 inline bool cundall_strack(double k_t, double mu, double f_n, const Vec3 &n, const Vec3 &v_s,
                            double dt, Vec3 &u_t, Vec3 &f_t)
 {
-  const double len_old = u_t.norm();
   u_t -= n.dot(u_t) * n;
-  const double len_new = u_t.norm();
-  if (len_new > 0.0)
-    u_t *= len_old / len_new;
   u_t += dt * v_s;
-  const double f_trial = k_t * u_t.norm();
-  const double f_max   = mu * f_n;
-  if (f_trial > f_max)
+  const double f2    = k_t * k_t * u_t.squaredNorm();
+  const double f_max = mu * f_n;
+  if (f2 > f_max * f_max)
     {
       // A Coulomb cap of zero (no normal force) clears the spring; otherwise shorten it so the
       // force sits exactly on the cone.
-      u_t *= (f_trial > 0.0 ? f_max / f_trial : 0.0);
+      u_t *= f_max / std::sqrt(f2);
       f_t = -k_t * u_t;
       return true;
     }

@@ -67,13 +67,14 @@ TEST(PeriodicCell, TranslationChangesNothing)
   const double s = stress_scale(a);
   ASSERT_GT(s, 100.0);
   EXPECT_LT((a.stress() - b.stress()).norm(), 1e-9 * s);
-  double fmax = 0, dmax = 0;
+  // Net forces are near zero at equilibrium: compare with the contact force scale p <D>^2.
+  // Translating changes positions by round-off (~1e-18 m here), times k_n = 1e4 N/m.
+  const double d_mean = mean_diameter(a.grains);
+  const double f_scale = s * d_mean * d_mean;
+  double dmax = 0;
   for (std::size_t i = 0; i < a.grains.size(); ++i)
-    {
-      fmax = std::max(fmax, a.grains.f[i].norm());
-      dmax = std::max(dmax, (a.grains.f[i] - b.grains.f[i]).norm());
-    }
-  EXPECT_LT(dmax, 1e-8 * fmax);
+    dmax = std::max(dmax, (a.grains.f[i] - b.grains.f[i]).norm());
+  EXPECT_LT(dmax, 1e-8 * f_scale);
 }
 
 TEST(PeriodicCell, RigidRotationRotatesStressAndCreatesNone)

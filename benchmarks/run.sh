@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# The one entry point for every benchmark:  benchmarks/run.sh NAME [args]
+#   dem_throughput   particle-steps/s of the periodic cell, dry and wet, 1000 and 8000 grains
+# Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+name="${1:-}"
+[ -n "$name" ] || { sed -n '2,5p' "$0"; exit 2; }
+shift
+scripts/setup.sh >/dev/null
+mkdir -p benchmarks/results
+case "$name" in
+  dem_throughput) build/bin/bench_dem_throughput benchmarks/results/dem_throughput.json "$@" ;;
+  *) echo "unknown benchmark '$name'"; sed -n '2,5p' "$0"; exit 2 ;;
+esac

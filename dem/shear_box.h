@@ -1,0 +1,186 @@
+// A wall-bounded direct shear box (Casagrande type) of the seed paper, section 3.1: grains under
+// gravity in a box of rigid planar walls; the lower half is fixed, the upper half is driven
+// horizontally at constant velocity, a top plate applies the normal stress as a dead weight and
+// is free to move vertically (no rotation).
+//
+// Frame: x is the shear direction, z points up (gravity -z), y is out of plane.
+//
+// Out-of-plane boundaries: PERIODIC in y. Why: in the paper's box the shear plane is wide
+// compared with the grains; with the 7307 grains of the simulation the box is only ~24 grain
+// diameters wide, and side walls parallel to the shear would carry a silo-like share of the
+// vertical load and add a wall friction to F that is not the material's strength. A periodic y
+// keeps the walls that matter (the frames that push the sample along x, the bottom, the plate)
+// and removes the ones that only bias tau = F/S at this small size.
+//
+// Walls are segments in the xz-plane extruded along y (infinite in y), each with an inward
+// normal. A grain-wall pair is treated as a grain-grain pair whose partner has infinite radius
+// and infinite mass: same normal law (eq. 1), same tangential law, friction `wall_friction`,
+// capillary bridges optional (`wall_bridges`). The frames have a horizontal flange at the
+// shear plane (their thickness in a real box) so that no grain escapes through the gap that
+// opens between the lower and upper frames while the upper half moves.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dem/cell.h"
+
+namespace meniscus::dem
+{
+/// A planar wall: the segment p0-p1 of the xz-plane (y ignored), extruded along y.
+struct BoxWall
+{
+  enum Group : std::uint8_t
+  {
+    lower = 0, ///< fixed half of the box
+    upper = 1, ///< half driven at the shear velocity
+    plate = 2  ///< top plate: shear velocity in x, free in z
+  };
+  Vec3 p0 = Vec3::Zero(), p1 = Vec3::Zero();
+  Vec3 normal = Vec3::UnitZ(); ///< unit, pointing into the sample
+  /// An end that meets another wall at an edge: one of the two walls must own the edge, or a
+  /// grain touching it would feel it twice. A non-owned end limits the wall to the grains whose
+  /// centre projects inside it.
+  bool owns_end0 = false, owns_end1 = false;
+  Group group = lower;
+};
+
+/// A grain-grain (wall < 0) or grain-wall (wall >= 0, the grain is j) interacting pair.
+struct BoxPair
+{
+  std::int32_t i = 0, j = 0; ///< grains (i unused for wall pairs)
+  std::int32_t wall = -1;
+  std::uint8_t state = 0;    ///< Pair::in_contact | Pair::sliding | Pair::has_bridge
+  double       gamma_n = 0.0;
+  Vec3         u_t = Vec3::Zero();
+  Bridge       bridge;
+};
+
+class ShearBox
+{
+public:
+  Grains   grains;
+  Material material;
+  double   wall_friction = 0.4;  ///< Coulomb coefficient of grain-wall contacts [-]
+  bool     wall_bridges  = false; ///< capillary bridges between grains and walls
+  double   length = 0.04;        ///< box length along the shear direction x [m]
+  double   width  = 0.04;        ///< period along y [m]
+  double   split  = 0.01;        ///< height of the shear plane (top of the lower frame) [m]
+  double   flange = 0.01;        ///< horizontal extent of the frames' flanges [m] (> travel)
+  double   displacement = 0.0;   ///< horizontal displacement of the upper half u [m]
+  double   shear_velocity = 0.0; ///< du/dt [m/s]
+  double   plate_z = 0.02, plate_vz = 0.0; ///< top plate height [m] and vertical velocity [m/s]
+  double   plate_load = 0.0;     ///< downward force applied to the plate [N]
+  double   plate_mass = 1.0;     ///< [kg]
+  bool     plate_fixed = false;  ///< hold the plate (vz = 0) whatever the forces
+  Vec3     gravity = Vec3(0.0, 0.0, -9.81); ///< [m/s^2]
+  double   dt = 0.0;             ///< [s]
+  double   time = 0.0;           ///< [s]
+  std::int64_t step_count = 0;
+  double   local_damping = 0.0;  ///< Cundall non-viscous damping alpha [-] (preparation only)
+  double   skin_factor = 0.15;   ///< Verlet skin / mean diameter [-]
+  WaterState water;
+  PhaseTimes times;
+
+  /// dt = factor sqrt(m_min / k_n); factor in (0, 0.5] (the periodic cell's limit).
+  void set_time_step_factor(double factor);
+  /// Builds pair parameters and the neighbour lists. Call after changing grains or material.
+  void initialize();
+  void run(std::int64_t n);
+
+  /// The current walls (they move with displacement and plate_z).
+  std::vector<BoxWall> walls() const;
+  double area() const { return length * width; }
+  double solid_volume() const;
+  /// Solid volume over the volume under the plate, length x width x plate_z [-].
+  double solid_fraction() const;
+
+  /// Horizontal force that drives the upper half (frames and plate) divided by the area S,
+  /// tau = F/S, soil-mechanics sign (positive resisting the shear) [Pa].
+  double shear_stress() const;
+  /// The same from the reaction of the fixed lower half [Pa] (equal to shear_stress() on
+  /// average in a steady state; their difference is the inertia of the sample).
+  double shear_stress_lower() const;
+  /// Vertical force of the grains on the plate, upward positive [N].
+  double plate_force() const { return wall_force_[plate_index].z(); }
+  /// Weight of the grains whose centre lies above the shear plane [N].
+  double weight_above_split() const;
+  /// Normal stress on the shear plane, compression positive: (plate load + weight of the
+  /// grains above the plane) / S, as in the paper's sigma = g (m_N / S + rho h) [Pa].
+  double normal_stress() const { return (plate_load + weight_above_split()) / area(); }
+  /// Net force exerted by the grains on each wall, in walls() order [N].
+  const std::vector<Vec3> &wall_forces() const { return wall_force_; }
+
+  std::int64_t n_contacts() const { return n_contacts_; }      ///< grain-grain
+  std::int64_t n_wall_contacts() const { return n_wall_contacts_; }
+  std::int64_t n_bridges() const { return n_bridges_; }        ///< grain-grain
+  std::int64_t n_wall_bridges() const { return n_wall_bridges_; }
+  std::int64_t n_rebuilds() const { return n_rebuilds_; }
+  const std::vector<BoxPair> &pairs() const { return pairs_; }
+  double unbalanced_force_ratio() const;
+  double kinetic_energy() const;
+  double max_grain_speed() const;
+  double water_in_bridges() const;
+  /// Branch vector x_j - x_i of a grain pair, minimum image along y [m].
+  Vec3 branch(const BoxPair &p) const;
+
+  /// Global water rule of the seed paper (the periodic cell's rule, walls added): the volume
+  /// V_w = w rho_s V_solid / rho_w is shared over the current contacts in proportion to
+  /// R_i + R_j; a grain-wall contact counts as 2 R_i (the wall is the grain's mirror image).
+  /// Later bridges form on contact with the share q (R_i + R_j) from the free water, or do not
+  /// form when it is short; broken bridges return their water. Total water is conserved.
+  void set_water_content(double w);
+
+  /// Exact sample I/O (hexadecimal floats): grains (x, v, omega, r) and the box state.
+  /// Contact histories are not saved: a loaded sample is relaxed before it is sheared.
+  void save_sample(const std::string &path) const;
+  void load_sample(const std::string &path);
+
+  static constexpr int plate_index = 7;
+
+private:
+  template <TangentialLaw law, bool wet>
+  void compute_forces();
+  void integrate();
+  bool needs_rebuild() const;
+  void rebuild();
+  void update_range();
+
+  std::vector<BoxPair> pairs_;      ///< grain-grain pairs first, then grain-wall pairs
+  std::size_t          n_grain_pairs_ = 0;
+  std::vector<Vec3>    disp_since_build_;
+  std::vector<Vec3>    wall_force_ = std::vector<Vec3>(8, Vec3::Zero());
+  double max_disp2_ = 0.0, wall_disp_ = 0.0, range_ = 0.0, skin_ = 0.0, r_max_ = 0.0;
+  std::int64_t n_contacts_ = 0, n_wall_contacts_ = 0, n_bridges_ = 0, n_wall_bridges_ = 0;
+  std::int64_t n_rebuilds_ = 0;
+  double sum_contact_force_ = 0.0;
+  double u_at_build_ = 0.0, plate_at_build_ = 0.0;
+};
+
+/// Micromechanical measures of a region (seed paper eq. 5 and physics notes section 4).
+struct BoxMicro
+{
+  std::int64_t n_grains = 0;
+  double d_mean = 0.0;         ///< number-mean diameter <D> [m]
+  double s = 0.0;              ///< <D>^3 / <D^3> [-]
+  double solid_fraction = 0.0; ///< [-]
+  double z = 0.0;              ///< grain-grain liquid bonds per grain (distant bridges count) [-]
+  double coordination = 0.0;   ///< grain-grain contacts per grain [-]
+  double kappa = 0.0;          ///< mean of (pi/2) gamma (exp B + C) over the bonds [N/m]
+  /// Eq. 5 without its macroscopic friction: c_th / tan(phi) = (3/(2 pi)) kappa s phi z / <D>.
+  double c_th_over_tan_phi = 0.0; ///< [Pa]
+};
+
+/// Whole sample: every grain; phi is the interior solid fraction (see shear_box.cc).
+BoxMicro sample_micro(const ShearBox &box);
+/// Shear zone: grains whose centre lies within half_thickness of the shear plane and away
+/// (by one largest diameter) from the frames.
+BoxMicro shear_zone_micro(const ShearBox &box, double half_thickness);
+
+/// Random non-overlapping grains (largest first) in x in [0, length], y in [0, width),
+/// z in [0, height], at rest. Throws RunError when they do not fit.
+void fill_box_randomly(ShearBox &box, const std::vector<double> &diameters, double height,
+                       std::uint64_t seed);
+} // namespace meniscus::dem

@@ -182,6 +182,9 @@ public:
   /// Exact state I/O (hexadecimal floats): see doc/formats.md. Throws InputError on a bad file.
   void save(const std::string &filename) const;
   void load(const std::string &filename);
+  /// The same state as text (checkpoints, migration between ranks); `name` labels errors.
+  std::string serialize() const;
+  void        deserialize(const std::string &text, const std::string &name);
 
 private:
   template <TangentialLaw law, bool wet>

@@ -75,7 +75,7 @@ private:
 };
 } // namespace
 
-void PeriodicCell::save(const std::string &filename) const
+std::string PeriodicCell::serialize() const
 {
   std::ostringstream os;
   os << std::hexfloat;
@@ -125,14 +125,27 @@ void PeriodicCell::save(const std::string &filename) const
       os << '\n';
     }
   os << "end\n";
-  write_file_atomically(filename, os.str());
+  return os.str();
+}
+
+void PeriodicCell::save(const std::string &filename) const
+{
+  write_file_atomically(filename, serialize());
 }
 
 void PeriodicCell::load(const std::string &filename)
 {
-  std::ifstream is(filename);
-  if (!is)
+  std::ifstream file(filename);
+  if (!file)
     throw InputError("cell file '" + filename + "' cannot be opened");
+  std::ostringstream content;
+  content << file.rdbuf();
+  deserialize(content.str(), filename);
+}
+
+void PeriodicCell::deserialize(const std::string &text, const std::string &filename)
+{
+  std::istringstream is(text);
   Reader rd(is, filename);
   std::string head;
   if (!(is >> head) || head != magic)

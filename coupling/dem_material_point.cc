@@ -1,0 +1,142 @@
+#include "coupling/dem_material_point.h"
+
+#include "dem/packing.h"
+
+namespace meniscus::coupling
+{
+dem::Mat3 to_eigen(const fem::Tensor<2, 3> &t)
+{
+  dem::Mat3 m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      m(i, j) = t[i][j];
+  return m;
+}
+
+fem::SymmetricTensor<2, 3> to_symmetric_tensor(const dem::Mat3 &m)
+{
+  fem::SymmetricTensor<2, 3> s;
+  for (int i = 0; i < 3; ++i)
+    for (int j = i; j < 3; ++j)
+      s[i][j] = 0.5 * (m(i, j) + m(j, i));
+  return s;
+}
+
+fem::SymmetricTensor<4, 3> to_symmetric_tensor(const dem::Mat6 &c)
+{
+  fem::SymmetricTensor<4, 3> t;
+  for (int p = 0; p < 6; ++p)
+    for (int q = 0; q < 6; ++q)
+      t[dem::voigt_i[p]][dem::voigt_j[p]][dem::voigt_i[q]][dem::voigt_j[q]] = c(p, q) / (q < 3 ? 1.0 : 2.0);
+  return t;
+}
+
+DemMaterialPoint::DemMaterialPoint(std::shared_ptr<const DemPointSettings> settings, dem::PeriodicCell cell)
+  : settings_(std::move(settings)), committed_(std::move(cell))
+{
+  // The committed response describes the state as given: its stress and network tangent.
+  committed_response_.stress  = 0.5 * (committed_.stress() + committed_.stress().transpose());
+  committed_response_.tangent = dem::network_stiffness(committed_);
+}
+
+fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  trial_ = committed_;
+  const dem::Mat3 h = to_eigen(H);
+  trial_response_ = dem::apply_increment(trial_, h, settings_->homogenization);
+  if (settings_->tangent == TangentKind::perturbation && !trial_response_.fallback)
+    {
+      // Column q of the tangent: stress change of the committed cell under H + e_q, where e_q
+      // is a small symmetric strain, against the same path without it.
+      dem::Mat6 C;
+      for (int q = 0; q < 6; ++q)
+        {
+          dem::Mat3 e = dem::Mat3::Zero();
+          const int i = dem::voigt_i[q], j = dem::voigt_j[q];
+          e(i, j) += 0.5 * settings_->perturbation;
+          e(j, i) += 0.5 * settings_->perturbation;
+          dem::PeriodicCell probe = committed_;
+          const auto r = dem::apply_increment(probe, h + e, settings_->homogenization);
+          const dem::Mat3 ds = r.stress - trial_response_.stress;
+          for (int p = 0; p < 6; ++p)
+            C(p, q) = ds(dem::voigt_i[p], dem::voigt_j[p]) / (settings_->perturbation * (q < 3 ? 1.0 : 0.5));
+        }
+      trial_response_.tangent = C;
+    }
+  trial_ok_   = true;
+  trial_wall_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return {to_symmetric_tensor(trial_response_.stress), to_symmetric_tensor(trial_response_.tangent)};
+}
+
+void DemMaterialPoint::commit()
+{
+  if (!trial_ok_)
+    return; // nothing tried since the last commit: the state stays
+  committed_          = std::move(trial_);
+  committed_response_ = trial_response_;
+  committed_wall_     = trial_wall_;
+  trial_ok_           = false;
+}
+
+void DemMaterialPoint::rollback() { trial_ok_ = false; }
+
+fem::SymmetricTensor<2, 3> DemMaterialPoint::stress() const
+{
+  return to_symmetric_tensor(last_response().stress);
+}
+
+void DemMaterialPoint::pack(std::vector<char> &buffer) const
+{
+  const std::string s = committed_.serialize();
+  fem::pack_value(buffer, static_cast<std::uint64_t>(s.size()));
+  buffer.insert(buffer.end(), s.begin(), s.end());
+}
+
+void DemMaterialPoint::unpack(const std::vector<char> &buffer, std::size_t &position)
+{
+  std::uint64_t n = 0;
+  fem::unpack_value(buffer, position, n);
+  if (position + n > buffer.size())
+    throw dem::InputError("DEM material point state is truncated");
+  committed_.deserialize(std::string(buffer.begin() + position, buffer.begin() + position + n), "checkpoint");
+  position += n;
+  committed_response_.stress  = 0.5 * (committed_.stress() + committed_.stress().transpose());
+  committed_response_.tangent = dem::network_stiffness(committed_);
+  trial_ok_ = false;
+}
+
+double DemMaterialPoint::cost() const
+{
+  const auto &r = last_response();
+  return static_cast<double>(committed_.grains.size()) * std::max<std::int64_t>(r.steps, 1);
+}
+
+std::vector<std::string> DemMaterialPoint::field_names() const
+{
+  return {"solid_fraction [-]", "coordination [-]", "liquid_bonds_per_grain [-]", "n_bridges [-]",
+          "capillary_share_of_p [-]", "fabric_anisotropy [-]", "dem_steps [-]", "update_wall_time [s]",
+          "fallback_tangent [-]"};
+}
+
+std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, const dem::HomogenizedResponse &r,
+                                                double wall) const
+{
+  const double n = static_cast<double>(c.grains.size());
+  const double p = dem::mean_pressure(c.stress());
+  return {c.solid_fraction(), 2.0 * c.n_contacts() / n, 2.0 * c.n_bridges() / n, double(c.n_bridges()),
+          std::abs(p) > 0 ? dem::mean_pressure(c.stress_capillary()) / p : 0.0, dem::fabric_anisotropy(c),
+          double(r.steps), wall, r.fallback ? 1.0 : 0.0};
+}
+
+std::vector<double> DemMaterialPoint::field_values() const
+{
+  return trial_ok_ ? fields_of(trial_, trial_response_, trial_wall_)
+                   : fields_of(committed_, committed_response_, committed_wall_);
+}
+
+std::unique_ptr<fem::MaterialPoint> DemMaterialPoint::clone() const
+{
+  return std::make_unique<DemMaterialPoint>(*this);
+}
+} // namespace meniscus::coupling

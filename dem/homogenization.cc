@@ -1,0 +1,162 @@
+#include "dem/homogenization.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+#include "dem/packing.h"
+
+namespace meniscus::dem
+{
+namespace
+{
+// C_{ijkl} from a pair (a (x) b) : (c (x) d) contribution, written into Voigt with the
+// symmetrisation over (ij) and (kl).
+void add_outer(Mat6 &C, double k, const Vec3 &a, const Vec3 &b, const Vec3 &c, const Vec3 &d)
+{
+  for (int p = 0; p < 6; ++p)
+    {
+      const int i = voigt_i[p], j = voigt_j[p];
+      const double ab = 0.5 * (a[i] * b[j] + a[j] * b[i]);
+      for (int q = 0; q < 6; ++q)
+        {
+          const int kk = voigt_i[q], l = voigt_j[q];
+          // a strain component eps_kl (tensor) enters as eps_kl + eps_lk for shear
+          const double cd = (q < 3 ? 1.0 : 2.0) * 0.5 * (c[kk] * d[l] + c[l] * d[kk]);
+          C(p, q) += k * ab * cd;
+        }
+    }
+}
+} // namespace
+
+Mat6 isotropic_stiffness(double E, double nu)
+{
+  const double lambda = E * nu / ((1 + nu) * (1 - 2 * nu)), mu = E / (2 * (1 + nu));
+  Mat6 C = Mat6::Zero();
+  for (int a = 0; a < 3; ++a)
+    {
+      for (int b = 0; b < 3; ++b)
+        C(a, b) = lambda;
+      C(a, a) += 2 * mu;
+      C(a + 3, a + 3) = 2 * mu; // tensor shear strain: sigma_ij = 2 mu eps_ij
+    }
+  return C;
+}
+
+Mat6 network_stiffness(const PeriodicCell &cell)
+{
+  Mat6 C = Mat6::Zero();
+  const auto &g = cell.grains;
+  const double k_n = cell.material.normal_stiffness;
+  const double k_t = cell.material.tangential_law == TangentialLaw::cundall_strack ? cell.material.tangential_stiffness : 0.0;
+  for (std::size_t p = 0; p < cell.pairs().size(); ++p)
+    {
+      const Pair &P = cell.pairs()[p];
+      if (!(P.state & (Pair::in_contact | Pair::has_bridge)))
+        continue;
+      const Vec3   l   = cell.branch(P);
+      const double d   = l.norm();
+      const Vec3   n   = l / d;
+      const double gap = d - g.r[P.i] - g.r[P.j];
+      if (gap < 0.0)
+        {
+          // d(force on j) = -k_n (n . de l) n - k_t P_t de l ;  d sigma = -(1/V) dF (x) l
+          add_outer(C, k_n, n, l, n, l);
+          if (!(P.state & Pair::sliding) && k_t > 0.0)
+            {
+              // tangential part: k_t (P_t)_ik l_j l_l, P_t = I - n n
+              for (int e = 0; e < 3; ++e)
+                {
+                  const Vec3 ue = Vec3::Unit(e);
+                  add_outer(C, k_t, ue, l, ue, l);
+                }
+              add_outer(C, -k_t, n, l, n, l);
+            }
+        }
+      else if (P.state & Pair::has_bridge)
+        {
+          const auto &B = cell.bridges()[p].law;
+          // force on j: f_c(gap) n;  -d f_c / d gap < 0 is a softening normal stiffness
+          const double dfc = -B.prefactor * B.exp_b * B.a_over_r2 * std::exp(B.a_over_r2 * gap);
+          add_outer(C, -dfc, n, l, n, l);
+        }
+    }
+  return C / cell.volume();
+}
+
+double fabric_anisotropy(const PeriodicCell &cell)
+{
+  Mat3 F = Mat3::Zero();
+  std::int64_t n = 0;
+  for (const auto &P : cell.pairs())
+    if (P.state & Pair::in_contact)
+      {
+        const Vec3 u = cell.branch(P).normalized();
+        F += u * u.transpose();
+        ++n;
+      }
+  if (n == 0)
+    return 0.0;
+  F /= n;
+  const Mat3 a = 7.5 * (F - F.trace() / 3.0 * Mat3::Identity());
+  return std::sqrt(1.5 * a.squaredNorm());
+}
+
+HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const HomogenizationSettings &s)
+{
+  HomogenizedResponse r;
+  const double p      = std::max(std::abs(mean_pressure(cell.stress())), 1.0);
+  const double d_mean = mean_diameter(cell.grains);
+  const double rate   = s.inertial_number * std::sqrt(p / cell.material.density) / d_mean;
+  const double per_step = std::min(rate * cell.dt, s.max_strain_per_step);
+  const double big    = H.cwiseAbs().maxCoeff();
+  const auto   n      = std::max<std::int64_t>(s.min_steps, static_cast<std::int64_t>(std::ceil(big / per_step)));
+  cell.L = H / (n * cell.dt);
+  cell.run(n);
+  cell.L.setZero();
+  r.steps = n;
+  if (s.relax.max_steps > 0)
+    {
+      Mat3 previous = cell.stress();
+      r.relaxed = false;
+      for (std::int64_t done = 0; done < s.relax.max_steps; done += s.relax.window)
+        {
+          cell.run(s.relax.window);
+          r.relax_steps += s.relax.window;
+          const Mat3   now   = cell.stress();
+          const double scale = std::max(std::abs(mean_pressure(now)), s.relax.p_floor);
+          const double change = (now - previous).cwiseAbs().maxCoeff();
+          previous = now;
+          if (std::abs(cell.unbalanced_force_ratio()) <= s.relax.ufr_tolerance &&
+              change <= s.relax.stress_tolerance * scale)
+            {
+              r.relaxed = true;
+              break;
+            }
+        }
+      r.steps += r.relax_steps;
+    }
+  r.stress = 0.5 * (cell.stress() + cell.stress().transpose());
+  const double coordination = 2.0 * cell.n_contacts() / cell.grains.size();
+  if (!std::isfinite(r.stress.norm()))
+    throw RunError("DEM cell stress is not finite after an increment");
+  if (coordination < s.min_coordination)
+    {
+      r.fallback = true;
+      r.tangent  = isotropic_stiffness(s.fallback_modulus, 0.2);
+    }
+  else
+    {
+      r.tangent = network_stiffness(cell);
+      // A network with tension-softening bridges can lose positive definiteness; the FE side
+      // must never see a singular operator.
+      Eigen::SelfAdjointEigenSolver<Mat6> es(0.5 * (r.tangent + r.tangent.transpose()));
+      if (!(es.eigenvalues().minCoeff() > 1e-6 * es.eigenvalues().maxCoeff()) || !r.tangent.allFinite())
+        {
+          r.fallback = true;
+          r.tangent  = isotropic_stiffness(std::max(s.fallback_modulus, 1e-3 * es.eigenvalues().maxCoeff()), 0.2);
+        }
+    }
+  return r;
+}
+} // namespace meniscus::dem

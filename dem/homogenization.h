@@ -1,0 +1,61 @@
+// A periodic cell as a material point: the answer of a cell to a macroscopic
+// displacement-gradient increment (stress, tangent, state), independent of any FE library.
+// coupling/ wraps it behind the finite-element material-point contract.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+#include "dem/control.h"
+
+namespace meniscus::dem
+{
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+
+struct HomogenizationSettings
+{
+  /// Inertial number of the imposed deformation: sets the strain per step from
+  /// rate = I sqrt(p / rho_s) / <D> [-].
+  double inertial_number = 1e-3;
+  /// Upper bound of the strain increment per time step whatever p is [-].
+  double max_strain_per_step = 1e-5;
+  /// At least this many steps per increment (even for a tiny increment) [-].
+  std::int64_t min_steps = 20;
+  /// Relaxation after the increment (window, tolerances, max steps). max_steps = 0: none.
+  RelaxCriterion relax{0.02, 1e-2, 1.0, 100, 2000};
+  /// Below this many contacts per grain the network is considered lost and the fallback
+  /// tangent is used [-].
+  double min_coordination = 1.0;
+  /// Fallback tangent: isotropic elasticity with Young's modulus fallback_modulus [Pa] and
+  /// Poisson's ratio 0.2, small but non-singular, flagged in the output.
+  double fallback_modulus = 1e4;
+};
+
+struct HomogenizedResponse
+{
+  Mat3         stress = Mat3::Zero();     ///< symmetrised, tension positive [Pa]
+  Mat6         tangent = Mat6::Zero();    ///< d sigma / d eps in Voigt order xx yy zz yz xz xy, tensor shear strains [Pa]
+  bool         fallback = false;          ///< the network was lost: tangent is the fallback
+  std::int64_t steps = 0;                 ///< DEM steps of this update (increment + relaxation)
+  std::int64_t relax_steps = 0;
+  bool         relaxed = true;            ///< the equilibrium criterion was met
+};
+
+/// Drives `cell` through the displacement-gradient increment H (3x3, [-]) with L = H / (n dt),
+/// then relaxes at fixed cell, and returns the homogenised response. Out-of-plane components
+/// of a plane-strain H are zero, so they are held at zero.
+HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const HomogenizationSettings &s);
+
+/// Contact-network stiffness of the current state (tension positive, Voigt as above):
+///   C = (1/V) sum_c [ k_n (n (x) l) (x) (n (x) l) + k_t (P_t l) ... ]  (sticking contacts),
+/// sliding contacts contribute their normal stiffness only, bridges at a distance their
+/// -df_c/d(gap) along n. Symmetrised over (ij) and (kl).
+Mat6 network_stiffness(const PeriodicCell &cell);
+
+/// Fabric anisotropy a = sqrt(3/2 a':a') with a' = 15/2 dev(<n (x) n>) over contacts [-]
+/// (second-order spherical-harmonic fit of the contact-normal density).
+double fabric_anisotropy(const PeriodicCell &cell);
+
+/// Isotropic elastic stiffness in the same Voigt convention [Pa].
+Mat6 isotropic_stiffness(double young, double poisson);
+} // namespace meniscus::dem

@@ -1,4 +1,11 @@
 # fem/: the deal.II quasi-static solver. Knows nothing of DEM.
-add_library(fem STATIC placeholder.cc)
+# The problem class is explicitly instantiated for dim = 2 and 3 in separate units so that the two
+# heavy compilations run in parallel and a change in one dimension does not rebuild the other.
+add_library(fem STATIC
+  atomic_file.cc
+  materials.cc
+  quasi_static_problem_2d.cc
+  quasi_static_problem_3d.cc
+  boundary_problems.cc)
 target_include_directories(fem PUBLIC ${PROJECT_SOURCE_DIR})
 deal_ii_setup_target(fem)

@@ -1,19 +1,523 @@
-// `meniscus bvp FILE.prm`: placeholder until the finite-element side lands (issue 4).
+// `meniscus bvp FILE.prm`: a quasi-static boundary-value problem (biaxial, strip footing, vertical
+// cut, triaxial) solved by the finite-element side with a chosen material.
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/parameter_handler.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
 #include "coupling/app/command.h"
 #include "coupling/app/output.h"
 #include "dem/types.h"
+#include "fem/boundary_problems.h"
+#include "fem/materials.h"
 
 namespace meniscus::app
 {
+namespace
+{
+using dealii::ParameterHandler;
+using dealii::Patterns::Anything;
+using dealii::Patterns::Bool;
+using dealii::Patterns::Double;
+using dealii::Patterns::FileName;
+using dealii::Patterns::Integer;
+using dealii::Patterns::List;
+using dealii::Patterns::Selection;
+
+constexpr double degree = M_PI / 180;
+
+struct ProblemParameters
+{
+  std::string  type;
+  unsigned int fe_degree = 2, quadrature_points = 0;
+  std::string  mesh_file;
+  double       gravity = 9.81;
+
+  static void declare(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Problem");
+    app::declare(prm, "type", "biaxial", Selection("biaxial|footing|vertical-cut|triaxial"),
+                 "biaxial: plane-strain compression between smooth platens (subsection Compression "
+                 "test); footing: rigid strip footing on a layer (Footing); vertical-cut: gravity "
+                 "increased to collapse (Vertical cut); triaxial: 3D compression (Compression test).");
+    app::declare(prm, "finite element degree", "2", Integer(1, 2),
+                 "Polynomial degree of the FE_Q displacement element [-].");
+    app::declare(prm, "quadrature points", "0", Integer(0, 5),
+                 "Gauss points per direction [-]; 0: degree + 1 (full). degree (reduced) relieves "
+                 "volumetric locking in incompressible plastic flow (2x2 for Q2 is advised for limit "
+                 "loads).");
+    app::declare(prm, "mesh file", "", FileName(),
+                 "Gmsh .msh file replacing the generated mesh (empty: generate). Physical tags must "
+                 "be the boundary ids: 0 x-min, 1 x-max, 2 bottom, 3 top, 4 y-min (3D), 5 y-max "
+                 "(3D), 6 footing.");
+    app::declare(prm, "gravity", "9.81", Double(0.0, 100.0),
+                 "Gravitational acceleration g [m/s^2] (footing and vertical cut).");
+    prm.leave_subsection();
+  }
+  void parse(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Problem");
+    type              = prm.get("type");
+    fe_degree         = prm.get_integer("finite element degree");
+    quadrature_points = prm.get_integer("quadrature points");
+    mesh_file         = prm.get("mesh file");
+    gravity           = prm.get_double("gravity");
+    prm.leave_subsection();
+    if (!mesh_file.empty() && !std::filesystem::is_regular_file(mesh_file))
+      throw dem::InputError("subsection 'Problem': mesh file = '" + mesh_file + "' does not exist");
+  }
+};
+
+struct CompressionParameters : fem::CompressionTestParameters
+{
+  static void declare(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Compression test");
+    app::declare(prm, "width", "0.05", Double(1e-6), "Full specimen width B [m] (square section in 3D).");
+    app::declare(prm, "height", "0.1", Double(1e-6), "Specimen height H [m].");
+    app::declare(prm, "cells across", "4", Integer(1, 1000), "Cells over B/2 before refinement [-].");
+    app::declare(prm, "cells high", "8", Integer(1, 1000), "Cells over H before refinement [-].");
+    app::declare(prm, "refinements", "1", Integer(0, 8), "Global refinements [-].");
+    app::declare(prm, "confining pressure", "1e5", Double(0.0),
+                 "Lateral pressure [Pa], compression positive, ramped in during t in [0, 1].");
+    app::declare(prm, "final axial strain", "0.05", Double(0.0, 0.5),
+                 "Platen displacement over H reached at t = 2 [-], compression positive.");
+    prm.leave_subsection();
+  }
+  void parse(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Compression test");
+    width              = prm.get_double("width");
+    height             = prm.get_double("height");
+    cells_across       = prm.get_integer("cells across");
+    cells_high         = prm.get_integer("cells high");
+    refinements        = prm.get_integer("refinements");
+    confining_pressure = prm.get_double("confining pressure");
+    final_axial_strain = prm.get_double("final axial strain");
+    prm.leave_subsection();
+  }
+};
+
+struct FootingSection : fem::FootingParameters
+{
+  static void declare(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Footing");
+    app::declare(prm, "footing width", "2", Double(1e-6), "Full footing width B [m].");
+    app::declare(prm, "domain half width", "10", Double(1e-6),
+                 "Distance from the symmetry plane to the far lateral boundary [m]; > B/2.");
+    app::declare(prm, "depth", "10", Double(1e-6), "Layer depth above the rough rigid base [m].");
+    app::declare(prm, "cells under footing", "4", Integer(1, 1000), "Cells over B/2 before refinement [-].");
+    app::declare(prm, "grading", "1.25", Double(1.0, 3.0), "Cell size growth ratio away from the footing [-].");
+    app::declare(prm, "refinements", "0", Integer(0, 8), "Global refinements [-].");
+    app::declare(prm, "final settlement", "0.1", Double(0.0), "Footing settlement reached at t = 2 [m].");
+    app::declare(prm, "rough", "false", Bool(), "Rough footing (horizontal displacement held) instead of smooth.");
+    prm.leave_subsection();
+  }
+  void parse(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Footing");
+    footing_width       = prm.get_double("footing width");
+    domain_half_width   = prm.get_double("domain half width");
+    depth               = prm.get_double("depth");
+    cells_under_footing = prm.get_integer("cells under footing");
+    grading             = prm.get_double("grading");
+    refinements         = prm.get_integer("refinements");
+    final_settlement    = prm.get_double("final settlement");
+    rough               = prm.get_bool("rough");
+    prm.leave_subsection();
+    if (!(domain_half_width > footing_width / 2))
+      throw dem::InputError("subsection 'Footing': domain half width = " + std::to_string(domain_half_width) +
+                            " m must exceed footing width / 2 = " + std::to_string(footing_width / 2) + " m");
+  }
+};
+
+struct CutSection : fem::VerticalCutParameters
+{
+  static void declare(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Vertical cut");
+    app::declare(prm, "height", "10", Double(1e-6), "Cut height H [m].");
+    app::declare(prm, "length", "20", Double(1e-6), "Soil behind the face [m].");
+    app::declare(prm, "cells high", "8", Integer(1, 1000), "Cells over H before refinement [-].");
+    app::declare(prm, "cells long", "16", Integer(1, 1000), "Cells over the length before refinement [-].");
+    app::declare(prm, "refinements", "1", Integer(0, 8), "Global refinements [-].");
+    app::declare(prm, "maximum gravity factor", "3", Double(1e-3, 1e3),
+                 "Gravity multiplier at the end of the program [-]; t = 1 is the real weight, the "
+                 "run stops at collapse if that comes first.");
+    prm.leave_subsection();
+  }
+  void parse(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Vertical cut");
+    height         = prm.get_double("height");
+    length         = prm.get_double("length");
+    cells_high     = prm.get_integer("cells high");
+    cells_long     = prm.get_integer("cells long");
+    refinements    = prm.get_integer("refinements");
+    maximum_factor = prm.get_double("maximum gravity factor");
+    prm.leave_subsection();
+  }
+};
+
+struct MaterialParameters
+{
+  std::string                  name;
+  double                       density = 0;
+  fem::DruckerPragerParameters dp;
+  std::vector<double>          weak_center;
+  double                       weak_radius = 0, weak_factor = 1;
+
+  static void declare(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Material");
+    app::declare(prm, "material", "drucker-prager", Selection("linear-elastic|drucker-prager"),
+                 "Constitutive law at every quadrature point.");
+    app::declare(prm, "density", "2000", Double(0.0), "Mass density rho [kg/m^3] (body force rho g).");
+    app::declare(prm, "Young's modulus", "2e7", Double(1.0), "E [Pa].");
+    app::declare(prm, "Poisson's ratio", "0.3", Double(-0.999, 0.499), "nu [-].");
+    app::declare(prm, "cohesion", "1e4", Double(0.0), "Initial cohesion c0 [Pa] (drucker-prager).");
+    app::declare(prm, "friction angle", "30", Double(0.0, 89.0), "phi [deg] (drucker-prager).");
+    app::declare(prm, "dilatancy angle", "0", Double(0.0, 89.0),
+                 "psi [deg] <= friction angle; psi = phi is associated flow (drucker-prager).");
+    app::declare(prm, "hardening modulus", "0", Double(),
+                 "H = dc/d(eps_p_bar) [Pa]; negative softens down to 'residual cohesion'.");
+    app::declare(prm, "residual cohesion", "0", Double(0.0), "Lower bound of the cohesion under softening [Pa].");
+    app::declare(prm, "cone matching", "plane-strain", Selection("plane-strain|outer|inner"),
+                 "Drucker-Prager cone fitted to Mohr-Coulomb: plane-strain (same plane-strain "
+                 "collapse load; with phi = 0 sqrt(J2) <= c, Tresca at collapse), outer "
+                 "(compression corners), inner (extension corners).");
+    app::declare(prm, "weak zone center", "0,0,0", List(Double(), 3, 3),
+                 "Centre of a disc (2D) or ball (3D) of reduced cohesion, x,y,z [m] (z ignored in 2D).");
+    app::declare(prm, "weak zone radius", "0", Double(0.0), "Radius of the weak zone [m]; 0: none.");
+    app::declare(prm, "weak zone cohesion factor", "0.5", Double(0.0, 1.0),
+                 "Cohesion multiplier inside the weak zone [-] (triggers a shear band).");
+    prm.leave_subsection();
+  }
+  void parse(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Material");
+    name                 = prm.get("material");
+    density              = prm.get_double("density");
+    dp.youngs_modulus    = prm.get_double("Young's modulus");
+    dp.poissons_ratio    = prm.get_double("Poisson's ratio");
+    dp.cohesion          = prm.get_double("cohesion");
+    dp.friction_angle    = prm.get_double("friction angle") * degree;
+    dp.dilatancy_angle   = prm.get_double("dilatancy angle") * degree;
+    dp.hardening_modulus = prm.get_double("hardening modulus");
+    dp.residual_cohesion = prm.get_double("residual cohesion");
+    const std::string m  = prm.get("cone matching");
+    dp.matching = m == "outer" ? fem::ConeMatching::outer : m == "inner" ? fem::ConeMatching::inner
+                                                                         : fem::ConeMatching::plane_strain;
+    weak_center = dealii::Utilities::string_to_double(dealii::Utilities::split_string_list(prm.get("weak zone center")));
+    weak_radius = prm.get_double("weak zone radius");
+    weak_factor = prm.get_double("weak zone cohesion factor");
+    prm.leave_subsection();
+    if (dp.dilatancy_angle > dp.friction_angle)
+      throw dem::InputError("subsection 'Material': dilatancy angle = " + prm_value(dp.dilatancy_angle / degree) +
+                            " deg exceeds friction angle = " + prm_value(dp.friction_angle / degree) +
+                            " deg; allowed: 0 <= dilatancy angle <= friction angle");
+    if (name == "drucker-prager" && dp.friction_angle == 0 && dp.cohesion == 0)
+      throw dem::InputError("subsection 'Material': cohesion = 0 with friction angle = 0 leaves no strength; "
+                            "give a cohesion > 0 Pa or a friction angle > 0 deg");
+  }
+  static std::string prm_value(double v)
+  {
+    std::ostringstream os;
+    os << v;
+    return os.str();
+  }
+};
+
+/// The one place where the material of every quadrature point is chosen. A DEM material point
+/// plugs in here as another branch returning a factory (it may ignore the position or use it to
+/// seed its packing).
+template <int dim>
+fem::MaterialFactory<dim> material_factory(const MaterialParameters &m)
+{
+  if (m.name == "linear-elastic")
+    {
+      const double E = m.dp.youngs_modulus, nu = m.dp.poissons_ratio;
+      return [E, nu](const dealii::Point<dim> &) { return std::make_unique<fem::LinearElasticMaterial>(E, nu); };
+    }
+  const fem::DruckerPragerMaterial prototype(m.dp); // validates once, before the mesh exists
+  fem::DruckerPragerParameters     weak = m.dp;
+  weak.cohesion *= m.weak_factor;
+  weak.residual_cohesion = std::min(weak.residual_cohesion, weak.cohesion);
+  const fem::DruckerPragerMaterial weak_prototype(weak);
+  dealii::Point<dim>               center;
+  for (unsigned int d = 0; d < dim; ++d)
+    center[d] = m.weak_center[d];
+  const double radius = m.weak_radius;
+  return [=](const dealii::Point<dim> &x) -> std::unique_ptr<fem::MaterialPoint> {
+    if (radius > 0 && x.distance(center) < radius)
+      return weak_prototype.clone();
+    return prototype.clone();
+  };
+}
+
+struct SolverSection
+{
+  fem::NewtonSettings       newton;
+  fem::LoadStepping         stepping;
+  fem::LinearSolverSettings linear;
+  fem::OutputSettings       output;
+
+  static void declare(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Newton");
+    app::declare(prm, "maximum iterations", "20", Integer(1, 1000), "Newton iterations per step before a cut-back [-].");
+    app::declare(prm, "relative tolerance", "1e-8", Double(0.0, 1.0),
+                 "Converged when ||r|| <= max(absolute, relative * ||f_int||), r the residual force "
+                 "on free dofs, f_int the internal force on all dofs [-].");
+    app::declare(prm, "absolute tolerance", "1e-9", Double(0.0),
+                 "Absolute residual force tolerance [N] (N/m in plane strain).");
+    app::declare(prm, "tangent", "consistent", Selection("consistent|step-initial"),
+                 "consistent: full Newton with the algorithmic tangent of every update; "
+                 "step-initial: modified Newton keeping the tangent of the first iteration of a step.");
+    app::declare(prm, "line search", "true", Bool(), "Backtracking (Armijo) on ||r|| when an iteration fails to reduce it.");
+    app::declare(prm, "line search steps", "6", Integer(0, 50), "Largest number of halvings [-].");
+    prm.leave_subsection();
+    prm.enter_subsection("Load stepping");
+    app::declare(prm, "initial step", "0.05", Double(1e-12), "First pseudo-time step [-] (the load program runs over t in [0, 2] or [0, max factor]).");
+    app::declare(prm, "minimum step", "1e-4", Double(1e-15), "The run stops cleanly (limit load) when a cut-back goes below this step [-].");
+    app::declare(prm, "maximum step", "0.1", Double(1e-12), "Largest step [-].");
+    app::declare(prm, "growth factor", "1.5", Double(1.0, 10.0), "Step multiplier after an easy step [-].");
+    app::declare(prm, "cut-back factor", "0.5", Double(0.01, 0.99), "Step multiplier after a failed step [-].");
+    app::declare(prm, "easy iterations", "4", Integer(1, 100), "A step converged in at most this many Newton iterations is easy [-].");
+    prm.leave_subsection();
+    prm.enter_subsection("Linear solver");
+    app::declare(prm, "type", "direct", Selection("direct|cg-amg|gmres-amg"),
+                 "direct: Amesos KLU (small problems); cg-amg: CG with ML AMG (symmetric tangent: "
+                 "elasticity, associated flow); gmres-amg: GMRES with ML AMG (any tangent).");
+    app::declare(prm, "relative tolerance", "1e-10", Double(0.0, 1.0), "Iterative solvers: residual reduction [-].");
+    app::declare(prm, "maximum iterations", "5000", Integer(1), "Iterative solvers [-].");
+    prm.leave_subsection();
+    prm.enter_subsection("Output");
+    app::declare(prm, "vtu interval", "0", Integer(0), "VTU (PVTU under MPI) every n converged steps [-]; 0: final state only.");
+    app::declare(prm, "write vtu", "true", Bool(), "Write VTU/PVTU files and the PVD record.");
+    app::declare(prm, "base name", "solution", Anything(), "Stem of the VTU/PVD file names.");
+    app::declare(prm, "verbose", "true", Bool(), "Newton residuals of every step on stdout (rank 0).");
+    prm.leave_subsection();
+  }
+  void parse(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Newton");
+    newton.max_iterations        = prm.get_integer("maximum iterations");
+    newton.relative_tolerance    = prm.get_double("relative tolerance");
+    newton.absolute_tolerance    = prm.get_double("absolute tolerance");
+    newton.tangent               = prm.get("tangent") == "consistent" ? fem::NewtonSettings::Tangent::consistent
+                                                                      : fem::NewtonSettings::Tangent::step_initial;
+    newton.line_search           = prm.get_bool("line search");
+    newton.max_line_search_steps = prm.get_integer("line search steps");
+    prm.leave_subsection();
+    prm.enter_subsection("Load stepping");
+    stepping.initial_step    = prm.get_double("initial step");
+    stepping.minimum_step    = prm.get_double("minimum step");
+    stepping.maximum_step    = prm.get_double("maximum step");
+    stepping.growth_factor   = prm.get_double("growth factor");
+    stepping.cutback_factor  = prm.get_double("cut-back factor");
+    stepping.easy_iterations = prm.get_integer("easy iterations");
+    prm.leave_subsection();
+    if (!(stepping.minimum_step <= stepping.initial_step && stepping.initial_step <= stepping.maximum_step))
+      throw dem::InputError("subsection 'Load stepping': need minimum step <= initial step <= maximum step, got " +
+                            MaterialParameters::prm_value(stepping.minimum_step) + ", " +
+                            MaterialParameters::prm_value(stepping.initial_step) + ", " +
+                            MaterialParameters::prm_value(stepping.maximum_step));
+    prm.enter_subsection("Linear solver");
+    const std::string t       = prm.get("type");
+    linear.type               = t == "direct" ? fem::LinearSolverSettings::Type::direct
+                              : t == "cg-amg" ? fem::LinearSolverSettings::Type::cg_amg
+                                              : fem::LinearSolverSettings::Type::gmres_amg;
+    linear.relative_tolerance = prm.get_double("relative tolerance");
+    linear.max_iterations     = prm.get_integer("maximum iterations");
+    prm.leave_subsection();
+    prm.enter_subsection("Output");
+    output.interval  = prm.get_integer("vtu interval");
+    output.write_vtu = prm.get_bool("write vtu");
+    output.base_name = prm.get("base name");
+    output.verbose   = prm.get_bool("verbose");
+    prm.leave_subsection();
+  }
+};
+
+void declare_bvp(ParameterHandler &prm)
+{
+  declare_output_directory(prm, "results/bvp");
+  ProblemParameters::declare(prm);
+  CompressionParameters::declare(prm);
+  FootingSection::declare(prm);
+  CutSection::declare(prm);
+  MaterialParameters::declare(prm);
+  SolverSection::declare(prm);
+}
+
+std::string csv_line(const std::vector<double> &v)
+{
+  std::ostringstream os;
+  os.precision(10);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    os << (i ? "," : "") << v[i];
+  return os.str() + "\n";
+}
+
+template <int dim>
+int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParameters &problem_prm,
+            const MaterialParameters &material, const SolverSection &solver,
+            std::chrono::steady_clock::time_point t0)
+{
+  const bool root = dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
+  CompressionParameters compression;
+  FootingSection        footing;
+  CutSection            cut;
+  compression.parse(prm);
+  footing.parse(prm);
+  cut.parse(prm);
+  compression.mesh_file = footing.mesh_file = cut.mesh_file = problem_prm.mesh_file;
+  footing.density = cut.density = material.density;
+  footing.gravity = cut.gravity = problem_prm.gravity;
+
+  fem::BoundaryValueProblem<dim> bvp;
+  std::vector<std::string>       header;
+  const auto                     factory = material_factory<dim>(material);
+  if constexpr (dim == 2)
+    {
+      if (problem_prm.type == "footing")
+        bvp = fem::strip_footing(footing, factory), header = fem::footing_history_header();
+      else if (problem_prm.type == "vertical-cut")
+        bvp = fem::vertical_cut(cut, factory), header = fem::cut_history_header();
+      else
+        bvp = fem::compression_test<2>(compression, factory), header = fem::compression_history_header();
+    }
+  else
+    bvp = fem::compression_test<3>(compression, factory), header = fem::compression_history_header();
+
+  fem::OutputSettings output = solver.output;
+  output.directory           = output.write_vtu ? dir : std::string();
+  fem::QuasiStaticProblem<dim> problem(MPI_COMM_WORLD, bvp, {problem_prm.fe_degree, problem_prm.quadrature_points},
+                                       solver.newton, solver.stepping, solver.linear, output);
+
+  std::string history;
+  for (std::size_t i = 0; i < header.size(); ++i)
+    history += (i ? "," : "") + header[i];
+  history += "\n";
+  double peak = 0; // largest axial deviator, footing pressure or gravity factor reached
+  problem.on_step = [&](double t) {
+    std::vector<double> row;
+    if constexpr (dim == 2)
+      {
+        if (problem_prm.type == "footing")
+          row = fem::footing_history_row(problem, footing, t), peak = std::max(peak, row[2]);
+        else if (problem_prm.type == "vertical-cut")
+          row = fem::cut_history_row(problem, cut, t), peak = t;
+        else
+          row = fem::compression_history_row<2>(problem, compression, t), peak = std::max(peak, row[5]);
+      }
+    else
+      row = fem::compression_history_row<3>(problem, compression, t), peak = std::max(peak, row[5]);
+    history += csv_line(row);
+    if (root)
+      io::write_file_atomically(dir + "/history.csv", history);
+  };
+  bool stalled = false;
+  problem.checkpoint_hook = [&](double t) {
+    stalled = true;
+    if (root)
+      std::cout << "bvp: no equilibrium beyond t = " << t << "; the last converged state is the limit state\n";
+  };
+
+  const auto result = problem.run();
+  if (root)
+    problem.timer().print_summary();
+
+  io::Json r;
+  r.set("problem", problem_prm.type);
+  r.set("dimension", dim);
+  r.set("material", material.name);
+  r.set("cells", static_cast<long>(problem.triangulation().n_global_active_cells()));
+  r.set("dofs", static_cast<long>(problem.n_dofs()));
+  r.set("mpi_ranks", static_cast<long>(dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD)));
+  r.set("completed", result.completed);
+  r.set("stopped_at_minimum_step", stalled);
+  r.set("stop_reason", result.stop_reason);
+  r.set("final_pseudo_time", result.final_time);
+  r.set("steps", static_cast<long>(result.steps));
+  r.set("cutbacks", static_cast<long>(result.cutbacks));
+  r.set("newton_iterations", static_cast<long>(result.newton_iterations));
+  r.set("sign_convention", "history.csv: compression positive (soil mechanics); VTU stress: tension positive");
+  if (problem_prm.type == "footing")
+    {
+      r.set("peak_footing_pressure_Pa", peak);
+      if (material.name == "drucker-prager" && material.dp.friction_angle == 0 && material.dp.cohesion > 0)
+        r.set("peak_pressure_over_prandtl", peak / ((2 + M_PI) * material.dp.cohesion));
+    }
+  else if (problem_prm.type == "vertical-cut")
+    {
+      const double gamma = material.density * problem_prm.gravity * result.final_time;
+      r.set("last_converged_gravity_factor", result.final_time);
+      r.set("critical_unit_weight_N_per_m3", gamma);
+      if (material.name == "drucker-prager" && material.dp.cohesion > 0)
+        r.set("stability_number_gamma_H_over_c", gamma * cut.height / material.dp.cohesion);
+    }
+  else
+    r.set("peak_deviator_stress_Pa", peak);
+  io::Json timing;
+  for (const auto &[section, seconds] : problem.timer().get_summary_data(dealii::TimerOutput::total_wall_time))
+    timing.set(section + " [s]", seconds);
+  r.set("timing", timing);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (root)
+    {
+      write_summary(dir, "bvp", prm, wall, r);
+      std::cout << "bvp: " << bvp.name << ", " << result.steps << " steps, " << result.cutbacks << " cut-backs, "
+                << result.newton_iterations << " Newton iterations, " << wall << " s; " << result.stop_reason
+                << "\nresults in " << dir << "/ (history.csv, summary.json"
+                << (output.directory.empty() ? "" : ", " + output.base_name + ".pvd") << ")\n";
+    }
+  // Stopping at the limit load is an answer, not a failure: exit 0 either way.
+  return 0;
+}
+
+int run(ParameterHandler &prm, const RunContext &context)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  if (context.restart)
+    throw dem::InputError("bvp: --restart is not available yet (no checkpoints are written by this version)");
+  std::string dir = prm.get("output directory");
+  if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+    prepare_output_directory(dir);
+  MPI_Barrier(MPI_COMM_WORLD);
+  dir = prepare_output_directory(dir);
+  ProblemParameters problem;
+  problem.parse(prm);
+  MaterialParameters material;
+  material.parse(prm);
+  SolverSection solver;
+  solver.parse(prm);
+  try
+    {
+      return problem.type == "triaxial" ? run_dim<3>(prm, dir, problem, material, solver, t0)
+                                        : run_dim<2>(prm, dir, problem, material, solver, t0);
+    }
+  catch (const std::invalid_argument &e)
+    {
+      // Material constructors and mesh reading reject bad values this way.
+      throw dem::InputError(std::string("bvp: ") + e.what());
+    }
+}
+} // namespace
+
 Command bvp_command()
 {
   Command c;
   c.name    = "bvp";
-  c.summary = "boundary-value problem (not yet available in this build)";
-  c.declare = [](dealii::ParameterHandler &prm) { declare_output_directory(prm, "results/bvp"); };
-  c.run     = [](dealii::ParameterHandler &, const RunContext &) -> int {
-    throw dem::RunError("the bvp command is not implemented yet");
-  };
+  c.summary = "quasi-static FEM boundary problem: biaxial, strip footing, vertical cut, triaxial";
+  c.declare = declare_bvp;
+  c.run     = run;
   return c;
 }
 } // namespace meniscus::app

@@ -1,1 +1,14 @@
-# finite-element tests (added with issue 4)
+# finite-element tests (issue 4). All short: the whole fem suite runs in well under 3 minutes.
+meniscus_add_gtest(fem_materials LABELS unit SOURCES test_fem_materials.cc LIBS fem)
+deal_ii_setup_target(fem_materials)
+meniscus_add_gtest(fem_elastic LABELS unit SOURCES test_fem_elastic.cc LIBS fem)
+deal_ii_setup_target(fem_elastic)
+meniscus_add_gtest(fem_plastic LABELS regression SOURCES test_fem_plastic.cc LIBS fem)
+deal_ii_setup_target(fem_plastic)
+# On one rank as a plain test, and on two ranks, where it compares the distributed solution with
+# the one each rank computes alone.
+meniscus_add_gtest(fem_parallel LABELS unit SOURCES test_fem_parallel.cc LIBS fem)
+deal_ii_setup_target(fem_parallel)
+add_test(NAME fem_parallel_2_ranks
+         COMMAND mpiexec --allow-run-as-root --oversubscribe -np 2 $<TARGET_FILE:fem_parallel>)
+set_tests_properties(fem_parallel_2_ranks PROPERTIES LABELS mpi)

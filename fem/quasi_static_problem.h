@@ -1,0 +1,250 @@
+// Quasi-static equilibrium div(sigma) + b = 0 (b = rho g plus any body force), small strain,
+// plane strain (dim = 2) or 3D, on a p4est-distributed mesh with Trilinos linear algebra.
+//
+// Kinematics. Every quadrature point receives the displacement-gradient increment
+// H = d(u - u_committed)/dX from the last committed (converged) configuration, as a 3x3 tensor, and
+// the material turns it into a stress. Small strain is the special case where the material uses
+// sym(H) and the mesh never moves. An updated-Lagrangian finite-strain version follows without a
+// rewrite: the material reads the incremental deformation gradient dF = I + H and returns Cauchy
+// stress; the problem moves the mesh by the committed displacement at commit() (the reference of
+// the next step is the current configuration, so H keeps its meaning) and adds the geometric
+// stiffness grad(N_a) . sigma . grad(N_b) to the cell matrix. Nothing at the material interface
+// changes.
+//
+// Load program. Every load (prescribed displacement, traction, body force) is a function of one
+// pseudo-time t in [0, end_time]; the problem advances t with adaptive steps.
+#pragma once
+
+#include <deal.II/base/conditional_ostream.h>
+#include <deal.II/base/index_set.h>
+#include <deal.II/base/point.h>
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/base/quadrature_point_data.h>
+#include <deal.II/base/tensor.h>
+#include <deal.II/base/timer.h>
+#include <deal.II/distributed/tria.h>
+#include <deal.II/dofs/dof_handler.h>
+#include <deal.II/fe/fe_system.h>
+#include <deal.II/lac/affine_constraints.h>
+#include <deal.II/lac/trilinos_sparse_matrix.h>
+#include <deal.II/lac/trilinos_vector.h>
+
+#include <functional>
+#include <limits>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fem/material_point.h"
+
+namespace meniscus::fem
+{
+using dealii::Point;
+using dealii::types::boundary_id;
+
+/// u_component = value(x, t) [m] on the faces with this boundary id.
+template <int dim>
+struct DisplacementCondition
+{
+  boundary_id  boundary;
+  unsigned int component;
+  std::function<double(const Point<dim> &, double t)> value;
+  /// The condition applies for t > active_after only, and then prescribes the displacement
+  /// reached at activation plus `value` (a rigid footing pushed from the surface that gravity has
+  /// already settled). The default makes it active always, with absolute values.
+  double active_after = -std::numeric_limits<double>::infinity();
+};
+
+/// Surface traction [Pa] on the faces with this boundary id; receives the outward unit normal,
+/// so a pressure p is `-p * normal`.
+template <int dim>
+struct TractionCondition
+{
+  boundary_id boundary;
+  std::function<Tensor<1, dim>(const Point<dim> &, const Tensor<1, dim> &normal, double t)> traction;
+};
+
+/// Everything that defines one boundary-value problem.
+template <int dim>
+struct BoundaryValueProblem
+{
+  std::string                                               name;
+  std::function<void(dealii::parallel::distributed::Triangulation<dim> &)> make_mesh;
+  std::vector<DisplacementCondition<dim>>                   displacements;
+  std::vector<TractionCondition<dim>>                       tractions;
+  /// Body force per unit volume [N/m^3] (density times gravity, ramped as the program wants).
+  std::function<Tensor<1, dim>(const Point<dim> &, double t)> body_force;
+  MaterialFactory<dim>                                      material;
+  double                                                    end_time = 1.0; ///< pseudo-time [-]
+};
+
+/// Newton-Raphson. Convergence on the residual force of the free degrees of freedom:
+///   ||r||_2 <= max(absolute_tolerance, relative_tolerance * ||f_int||_2),
+/// where f_int is the internal-force vector over all dofs (it contains the reactions, hence the
+/// force scale of displacement-driven problems too).
+struct NewtonSettings
+{
+  enum class Tangent
+  {
+    consistent,  ///< full Newton: the tangent of every material update
+    step_initial ///< modified Newton: the tangent of the first iteration of each step is kept
+  };
+  unsigned int max_iterations            = 20;
+  double       relative_tolerance        = 1e-8;
+  double       absolute_tolerance        = 1e-9; ///< [N] (N/m in plane strain)
+  Tangent      tangent                   = Tangent::consistent;
+  bool         line_search               = true;
+  unsigned int max_line_search_steps     = 6;
+};
+
+/// Adaptive pseudo-time stepping: halve (cut-back) on non-convergence, grow after easy steps.
+struct LoadStepping
+{
+  double       initial_step    = 0.05;
+  double       minimum_step    = 1e-4;
+  double       maximum_step    = 0.1;
+  double       growth_factor   = 1.5;  ///< applied after a step that took <= easy_iterations
+  double       cutback_factor  = 0.5;
+  unsigned int easy_iterations = 4;
+};
+
+struct LinearSolverSettings
+{
+  enum class Type
+  {
+    direct,   ///< Amesos KLU (small problems)
+    cg_amg,   ///< CG + ML AMG (symmetric tangent: linear elasticity, associated flow)
+    gmres_amg ///< GMRES + ML AMG (any tangent)
+  };
+  Type         type               = Type::direct;
+  double       relative_tolerance = 1e-10;
+  unsigned int max_iterations     = 5000;
+};
+
+struct OutputSettings
+{
+  std::string  directory;            ///< empty: no files
+  std::string  base_name = "solution";
+  unsigned int interval  = 0;        ///< VTU every n converged steps, 0: final state only
+  bool         write_vtu = true;
+  bool         verbose   = true;     ///< per-step lines on rank 0
+};
+
+struct RunResult
+{
+  bool         completed = false; ///< reached end_time
+  double       final_time = 0.0;  ///< last converged pseudo-time
+  unsigned int steps = 0, cutbacks = 0, newton_iterations = 0;
+  std::string  stop_reason;
+};
+
+/// FE_Q of `degree` for every displacement component, Gauss quadrature with `quadrature_points`
+/// per direction (0: degree + 1, full integration). One rule for the whole problem, stored once.
+/// Reduced integration (degree points) relieves the volumetric locking of nearly incompressible
+/// plastic flow, at the price of zero-energy modes that the supports must suppress.
+struct FiniteElementSettings
+{
+  FiniteElementSettings(unsigned int degree = 2, unsigned int quadrature_points = 0)
+    : degree(degree)
+    , quadrature_points(quadrature_points == 0 ? degree + 1 : quadrature_points)
+  {}
+  unsigned int degree;
+  unsigned int quadrature_points;
+};
+
+template <int dim>
+class QuasiStaticProblem
+{
+public:
+  QuasiStaticProblem(const MPI_Comm communicator, BoundaryValueProblem<dim> problem, FiniteElementSettings element,
+                     NewtonSettings newton = {}, LoadStepping stepping = {},
+                     LinearSolverSettings solver = {}, OutputSettings output = {});
+  ~QuasiStaticProblem();
+
+  /// Mesh, dofs, matrices, material points. Called by run() if not done yet.
+  void setup();
+  /// Advance from the current time to end_time.
+  RunResult run();
+  /// One step to time t_new from the committed state; true if Newton converged (then committed).
+  bool solve_step(double t_new);
+
+  /// Called after each converged step (history rows).
+  std::function<void(double t)> on_step;
+  /// Called once when the run stops because the step fell below the minimum (e.g. a last
+  /// checkpoint at the limit load).
+  std::function<void(double t)> checkpoint_hook;
+
+  // --- results, all collective (call on every rank) ---
+  /// Sum of (f_int - f_ext) over the dofs of `boundary` [N] (N/m in plane strain): the force the
+  /// supports there exert on the body (a platen pushing down gives a negative vertical value).
+  Tensor<1, dim> reaction(boundary_id boundary) const;
+  /// Volume average of stress (tension positive) and strain over the mesh, 3x3 [Pa], [-].
+  SymmetricTensor<2, 3> average_stress() const;
+  SymmetricTensor<2, 3> average_strain() const;
+  /// Largest |u_component| over the dofs on `boundary` [m].
+  double max_abs_displacement(boundary_id boundary, unsigned int component) const;
+  /// Error of the displacement against an exact field, L2 [m] and H1 seminorm [-].
+  std::pair<double, double> displacement_error(const std::function<Tensor<1, dim>(const Point<dim> &)> &exact) const;
+  double displacement_l2_norm() const;
+  /// Writes VTU (PVTU if parallel) of the committed state and adds it to the PVD record.
+  void write_output(unsigned int step);
+  /// Packs the committed state of every material point of a locally owned cell.
+  void pack_cell_state(const typename dealii::Triangulation<dim>::active_cell_iterator &cell,
+                       std::vector<char> &buffer) const;
+  void unpack_cell_state(const typename dealii::Triangulation<dim>::active_cell_iterator &cell,
+                         const std::vector<char> &buffer, std::size_t &position);
+
+  double                                                 time() const { return time_; }
+  dealii::types::global_dof_index                        n_dofs() const;
+  /// ||r|| of every Newton iteration of every converged step (first entry after the first solve).
+  const std::vector<std::vector<double>>                &residual_history() const { return residual_history_; }
+  const dealii::parallel::distributed::Triangulation<dim> &triangulation() const { return triangulation_; }
+  dealii::TimerOutput                                   &timer() { return timer_; }
+  const LoadStepping                                    &stepping() const { return stepping_; }
+
+private:
+  struct QuadraturePointData
+  {
+    std::unique_ptr<MaterialPoint> material;
+    SymmetricTensor<2, 3>          committed_strain, trial_strain;
+  };
+
+  void   make_constraints(double t, bool homogeneous);
+  /// Assembles the residual f_ext - f_int (constrained entries by `constraints_`) and, if asked,
+  /// the tangent; updates every material point. Returns ||r|| over free dofs.
+  double assemble(double t, bool with_matrix);
+  void   solve_linear(dealii::TrilinosWrappers::MPI::Vector &du);
+  void   commit_step();
+  void   rollback_step();
+
+  MPI_Comm                                          communicator_;
+  BoundaryValueProblem<dim>                         problem_;
+  NewtonSettings                                    newton_;
+  LoadStepping                                      stepping_;
+  LinearSolverSettings                              solver_;
+  OutputSettings                                    output_;
+  dealii::ConditionalOStream                        pcout_;
+  mutable dealii::TimerOutput                       timer_;
+  dealii::parallel::distributed::Triangulation<dim> triangulation_;
+  dealii::FESystem<dim>                             fe_;
+  dealii::DoFHandler<dim>                           dof_handler_;
+  const dealii::QGauss<dim>                         quadrature_;
+  const dealii::QGauss<dim - 1>                     face_quadrature_;
+  dealii::IndexSet                                  owned_dofs_, relevant_dofs_;
+  dealii::AffineConstraints<double>                 constraints_;
+  dealii::TrilinosWrappers::SparseMatrix            matrix_;
+  dealii::TrilinosWrappers::MPI::Vector             rhs_, unconstrained_residual_, internal_force_;
+  dealii::TrilinosWrappers::MPI::Vector             solution_owned_, committed_owned_;
+  dealii::TrilinosWrappers::MPI::Vector             solution_, increment_; // ghosted
+  dealii::CellDataStorage<typename dealii::Triangulation<dim>::cell_iterator, QuadraturePointData> qp_data_;
+  std::map<std::pair<boundary_id, unsigned int>, dealii::IndexSet> boundary_dofs_;
+  std::vector<std::pair<double, std::string>>       pvd_records_;
+  std::vector<std::vector<double>>                  residual_history_;
+  std::vector<double>                               current_residuals_;
+  std::map<dealii::types::global_dof_index, double> activation_offsets_;
+  double                                            force_scale_ = 0.0;
+  bool                                              is_setup_ = false;
+  double                                            time_     = 0.0;
+};
+} // namespace meniscus::fem

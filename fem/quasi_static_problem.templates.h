@@ -1,0 +1,732 @@
+// Implementation of QuasiStaticProblem; included only by the explicit-instantiation units
+// quasi_static_problem_2d.cc and quasi_static_problem_3d.cc.
+#pragma once
+
+#include <deal.II/base/function.h>
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/utilities.h>
+#include <deal.II/dofs/dof_tools.h>
+#include <deal.II/fe/fe_q.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/lac/solver_cg.h>
+#include <deal.II/lac/solver_control.h>
+#include <deal.II/lac/solver_gmres.h>
+#include <deal.II/lac/sparsity_tools.h>
+#include <deal.II/lac/trilinos_precondition.h>
+#include <deal.II/lac/trilinos_solver.h>
+#include <deal.II/lac/trilinos_sparsity_pattern.h>
+#include <deal.II/numerics/data_out.h>
+#include <deal.II/numerics/vector_tools.h>
+
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "fem/atomic_file.h"
+#include "fem/quasi_static_problem.h"
+
+namespace meniscus::fem
+{
+namespace internal
+{
+/// One component of a prescribed displacement as a deal.II Function, for boundary interpolation.
+template <int dim>
+class ComponentValue : public dealii::Function<dim>
+{
+public:
+  ComponentValue(const DisplacementCondition<dim> &c, double t)
+    : dealii::Function<dim>(dim)
+    , condition_(c)
+    , t_(t)
+  {}
+  double value(const Point<dim> &p, const unsigned int component) const override
+  {
+    return component == condition_.component ? condition_.value(p, t_) : 0.0;
+  }
+
+private:
+  const DisplacementCondition<dim> &condition_;
+  double                            t_;
+};
+
+inline std::string vtk_name(const std::string &s)
+{
+  // Units live in the documentation; VTK names stay plain identifiers.
+  return s.substr(0, s.find(' '));
+}
+} // namespace internal
+
+template <int dim>
+QuasiStaticProblem<dim>::QuasiStaticProblem(const MPI_Comm communicator, BoundaryValueProblem<dim> problem,
+                                            FiniteElementSettings element, NewtonSettings newton,
+                                            LoadStepping stepping, LinearSolverSettings solver,
+                                            OutputSettings output)
+  : communicator_(communicator)
+  , problem_(std::move(problem))
+  , newton_(newton)
+  , stepping_(stepping)
+  , solver_(solver)
+  , output_(output)
+  , pcout_(std::cout, output.verbose && dealii::Utilities::MPI::this_mpi_process(communicator) == 0)
+  , timer_(communicator, pcout_, dealii::TimerOutput::never, dealii::TimerOutput::wall_times)
+  , triangulation_(communicator)
+  , fe_(dealii::FE_Q<dim>(element.degree), dim)
+  , dof_handler_(triangulation_)
+  , quadrature_(element.quadrature_points)
+  , face_quadrature_(element.degree + 1)
+{}
+
+template <int dim>
+QuasiStaticProblem<dim>::~QuasiStaticProblem()
+{
+  // Material points before the triangulation they are attached to.
+  qp_data_.clear();
+  dof_handler_.clear();
+}
+
+template <int dim>
+dealii::types::global_dof_index QuasiStaticProblem<dim>::n_dofs() const
+{
+  return dof_handler_.n_dofs();
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::setup()
+{
+  dealii::TimerOutput::Scope scope(timer_, "setup");
+  problem_.make_mesh(triangulation_);
+  dof_handler_.distribute_dofs(fe_);
+  owned_dofs_ = dof_handler_.locally_owned_dofs();
+  dealii::DoFTools::extract_locally_relevant_dofs(dof_handler_, relevant_dofs_);
+
+  for (const auto b : triangulation_.get_boundary_ids())
+    for (unsigned int c = 0; c < dim; ++c)
+      {
+        dealii::ComponentMask mask(dim, false);
+        mask.set(c, true);
+        boundary_dofs_[{b, c}] = dealii::DoFTools::extract_boundary_dofs(dof_handler_, mask, {b});
+      }
+
+  for (auto *v : {&rhs_, &unconstrained_residual_, &internal_force_, &solution_owned_, &committed_owned_})
+    v->reinit(owned_dofs_, communicator_);
+  solution_.reinit(owned_dofs_, relevant_dofs_, communicator_);
+  increment_.reinit(owned_dofs_, relevant_dofs_, communicator_);
+
+  make_constraints(0.0, true);
+  dealii::TrilinosWrappers::SparsityPattern sparsity(owned_dofs_, owned_dofs_, relevant_dofs_, communicator_);
+  dealii::DoFTools::make_sparsity_pattern(dof_handler_, sparsity, constraints_, false,
+                                          dealii::Utilities::MPI::this_mpi_process(communicator_));
+  sparsity.compress();
+  matrix_.reinit(sparsity);
+
+  dealii::FEValues<dim> fe_values(fe_, quadrature_, dealii::update_quadrature_points);
+  for (const auto &cell : dof_handler_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      {
+        qp_data_.initialize(cell, quadrature_.size());
+        fe_values.reinit(cell);
+        auto data = qp_data_.get_data(cell);
+        for (unsigned int q = 0; q < quadrature_.size(); ++q)
+          data[q]->material = problem_.material(fe_values.quadrature_point(q));
+      }
+  pcout_ << problem_.name << ": " << triangulation_.n_global_active_cells() << " cells, "
+         << dof_handler_.n_dofs() << " dofs, Q" << fe_.degree << ", "
+         << dealii::Utilities::MPI::n_mpi_processes(communicator_) << " rank(s)\n";
+  is_setup_ = true;
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::make_constraints(double t, bool homogeneous)
+{
+  constraints_.clear();
+  constraints_.reinit(relevant_dofs_);
+  dealii::DoFTools::make_hanging_node_constraints(dof_handler_, constraints_);
+  // Later conditions win on shared dofs (corners), so the order of the list is the priority.
+  std::map<dealii::types::global_dof_index, double> values;
+  for (const auto &c : problem_.displacements)
+    {
+      if (!(t > c.active_after))
+        continue;
+      dealii::ComponentMask mask(dim, false);
+      mask.set(c.component, true);
+      std::map<dealii::types::global_dof_index, double> these;
+      dealii::VectorTools::interpolate_boundary_values(dof_handler_, c.boundary,
+                                                       internal::ComponentValue<dim>(c, t), these, mask);
+      const bool relative = std::isfinite(c.active_after);
+      for (const auto &[dof, v] : these)
+        {
+          double offset = 0;
+          if (relative)
+            {
+              // The committed displacement at activation (solution_ equals the committed state
+              // whenever the inhomogeneous constraints are built, at the start of a step).
+              auto it = activation_offsets_.find(dof);
+              if (it == activation_offsets_.end())
+                it = activation_offsets_.emplace(dof, solution_(dof)).first;
+              offset = it->second;
+            }
+          values[dof] = v + offset;
+        }
+    }
+  for (const auto &[dof, v] : values)
+    if (!constraints_.is_constrained(dof))
+      {
+        constraints_.add_line(dof);
+        if (!homogeneous)
+          constraints_.set_inhomogeneity(dof, v - solution_(dof));
+      }
+  constraints_.close();
+}
+
+template <int dim>
+double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
+{
+  dealii::TimerOutput::Scope scope(timer_, with_matrix ? "assembly: tangent and residual" : "assembly: residual only");
+  if (with_matrix)
+    matrix_ = 0;
+  rhs_                    = 0;
+  unconstrained_residual_ = 0;
+  internal_force_         = 0;
+  {
+    dealii::TrilinosWrappers::MPI::Vector d(solution_owned_);
+    d -= committed_owned_;
+    increment_ = d;
+  }
+
+  const unsigned int n_q = quadrature_.size(), n_dofs_cell = fe_.n_dofs_per_cell();
+  dealii::FEValues<dim> fe_values(fe_, quadrature_,
+                                  dealii::update_values | dealii::update_gradients |
+                                    dealii::update_quadrature_points | dealii::update_JxW_values);
+  dealii::FEFaceValues<dim> fe_face(fe_, face_quadrature_,
+                                    dealii::update_values | dealii::update_quadrature_points |
+                                      dealii::update_normal_vectors | dealii::update_JxW_values);
+  const dealii::FEValuesExtractors::Vector displacement(0);
+  dealii::FullMatrix<double> cell_matrix(n_dofs_cell, n_dofs_cell);
+  dealii::Vector<double>     cell_rhs(n_dofs_cell), cell_internal(n_dofs_cell), cell_residual(n_dofs_cell);
+  std::vector<dealii::types::global_dof_index> dofs(n_dofs_cell);
+  std::vector<Tensor<2, dim>>                  grads(n_q);
+  std::vector<unsigned int>                    comp(n_dofs_cell);
+  for (unsigned int a = 0; a < n_dofs_cell; ++a)
+    comp[a] = fe_.system_to_component_index(a).first;
+  std::vector<Tensor<1, dim>> shape_grad(n_dofs_cell);
+  double C[dim][dim][dim][dim];
+
+  for (const auto &cell : dof_handler_.active_cell_iterators())
+    {
+      if (!cell->is_locally_owned())
+        continue;
+      fe_values.reinit(cell);
+      cell_matrix   = 0;
+      cell_rhs      = 0;
+      cell_internal = 0;
+      fe_values[displacement].get_function_gradients(increment_, grads);
+      auto data = qp_data_.get_data(cell);
+      for (unsigned int q = 0; q < n_q; ++q)
+        {
+          // Plane strain: the dim x dim gradient embedded in 3x3, out-of-plane entries zero.
+          Tensor<2, 3> H;
+          for (unsigned int i = 0; i < dim; ++i)
+            for (unsigned int j = 0; j < dim; ++j)
+              H[i][j] = grads[q][i][j];
+          const MaterialResponse r = data[q]->material->update(H);
+          data[q]->trial_strain    = data[q]->committed_strain + dealii::symmetrize(H);
+          const double JxW         = fe_values.JxW(q);
+          for (unsigned int i = 0; i < dim; ++i)
+            for (unsigned int j = 0; j < dim; ++j)
+              for (unsigned int k = 0; k < dim; ++k)
+                for (unsigned int l = 0; l < dim; ++l)
+                  C[i][j][k][l] = r.tangent[i][j][k][l] * JxW;
+          Tensor<1, dim> body;
+          if (problem_.body_force)
+            body = problem_.body_force(fe_values.quadrature_point(q), t);
+          for (unsigned int a = 0; a < n_dofs_cell; ++a)
+            shape_grad[a] = fe_values.shape_grad(a, q);
+          for (unsigned int a = 0; a < n_dofs_cell; ++a)
+            {
+              const unsigned int i  = comp[a];
+              const auto        &ga = shape_grad[a];
+              double             f  = 0;
+              for (unsigned int j = 0; j < dim; ++j)
+                f += r.stress[i][j] * ga[j];
+              cell_internal(a) += f * JxW;
+              cell_rhs(a) += body[i] * fe_values.shape_value(a, q) * JxW;
+              if (!with_matrix)
+                continue;
+              double Cg[dim][dim]; // Cg[k][l] = ga_j C_ijkl
+              for (unsigned int k = 0; k < dim; ++k)
+                for (unsigned int l = 0; l < dim; ++l)
+                  {
+                    double s = 0;
+                    for (unsigned int j = 0; j < dim; ++j)
+                      s += ga[j] * C[i][j][k][l];
+                    Cg[k][l] = s;
+                  }
+              for (unsigned int b = 0; b < n_dofs_cell; ++b)
+                {
+                  const unsigned int k  = comp[b];
+                  const auto        &gb = shape_grad[b];
+                  double             s  = 0;
+                  for (unsigned int l = 0; l < dim; ++l)
+                    s += Cg[k][l] * gb[l];
+                  cell_matrix(a, b) += s;
+                }
+            }
+        }
+      if (!problem_.tractions.empty() && cell->at_boundary())
+        for (const auto f : cell->face_indices())
+          if (cell->face(f)->at_boundary())
+            for (const auto &tc : problem_.tractions)
+              if (tc.boundary == cell->face(f)->boundary_id())
+                {
+                  fe_face.reinit(cell, f);
+                  for (unsigned int q = 0; q < face_quadrature_.size(); ++q)
+                    {
+                      const auto tr = tc.traction(fe_face.quadrature_point(q), fe_face.normal_vector(q), t);
+                      for (unsigned int a = 0; a < n_dofs_cell; ++a)
+                        cell_rhs(a) += tr[comp[a]] * fe_face.shape_value(a, q) * fe_face.JxW(q);
+                    }
+                }
+      cell_rhs -= cell_internal;
+      for (unsigned int a = 0; a < n_dofs_cell; ++a)
+        cell_residual(a) = -cell_rhs(a);
+      cell->get_dof_indices(dofs);
+      if (with_matrix)
+        constraints_.distribute_local_to_global(cell_matrix, cell_rhs, dofs, matrix_, rhs_);
+      else
+        constraints_.distribute_local_to_global(cell_rhs, dofs, rhs_);
+      unconstrained_residual_.add(dofs, cell_residual);
+      internal_force_.add(dofs, cell_internal);
+    }
+  if (with_matrix)
+    matrix_.compress(dealii::VectorOperation::add);
+  rhs_.compress(dealii::VectorOperation::add);
+  unconstrained_residual_.compress(dealii::VectorOperation::add);
+  internal_force_.compress(dealii::VectorOperation::add);
+  force_scale_ = internal_force_.l2_norm();
+  return rhs_.l2_norm();
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::solve_linear(dealii::TrilinosWrappers::MPI::Vector &du)
+{
+  dealii::TimerOutput::Scope scope(timer_, "linear solve");
+  du = 0;
+  dealii::SolverControl control(solver_.max_iterations,
+                                std::max(1e-300, solver_.relative_tolerance * rhs_.l2_norm()));
+  if (solver_.type == LinearSolverSettings::Type::direct)
+    {
+      dealii::TrilinosWrappers::SolverDirect::AdditionalData data(false, "Amesos_Klu");
+      dealii::TrilinosWrappers::SolverDirect                 direct(control, data);
+      direct.solve(matrix_, du, rhs_);
+      return;
+    }
+  dealii::TrilinosWrappers::PreconditionAMG                 amg;
+  dealii::TrilinosWrappers::PreconditionAMG::AdditionalData data;
+  data.elliptic              = true;
+  data.higher_order_elements = fe_.degree > 1;
+  data.smoother_sweeps       = 2;
+  data.aggregation_threshold = 0.02;
+  dealii::DoFTools::extract_constant_modes(dof_handler_, dealii::ComponentMask(dim, true), data.constant_modes);
+  amg.initialize(matrix_, data);
+  if (solver_.type == LinearSolverSettings::Type::cg_amg)
+    {
+      dealii::SolverCG<dealii::TrilinosWrappers::MPI::Vector> cg(control);
+      cg.solve(matrix_, du, rhs_, amg);
+    }
+  else
+    {
+      dealii::SolverGMRES<dealii::TrilinosWrappers::MPI::Vector> gmres(
+        control, typename dealii::SolverGMRES<dealii::TrilinosWrappers::MPI::Vector>::AdditionalData(100));
+      gmres.solve(matrix_, du, rhs_, amg);
+    }
+}
+
+template <int dim>
+bool QuasiStaticProblem<dim>::solve_step(double t_new)
+{
+  if (!is_setup_)
+    setup();
+  current_residuals_.clear();
+  const bool full_newton = newton_.tangent == NewtonSettings::Tangent::consistent;
+  dealii::TrilinosWrappers::MPI::Vector du(owned_dofs_, communicator_), previous(solution_owned_);
+  double r_prev = std::numeric_limits<double>::infinity(), r_first = 0;
+  try
+    {
+      make_constraints(t_new, false);
+      for (unsigned int it = 0;; ++it)
+        {
+          if (it == 1)
+            make_constraints(t_new, true); // the prescribed values are in place from here on
+          const bool with_matrix = it == 0 || full_newton;
+          double     r           = assemble(t_new, with_matrix);
+          if (it >= 2 && newton_.line_search && r > (1 - 1e-4) * r_prev)
+            {
+              // Backtracking along the last Newton direction (Armijo on ||r||).
+              double alpha = 1;
+              for (unsigned int ls = 0; ls < newton_.max_line_search_steps && !(r <= (1 - 1e-4 * alpha) * r_prev); ++ls)
+                {
+                  alpha *= 0.5;
+                  solution_owned_ = previous;
+                  solution_owned_.add(alpha, du);
+                  solution_ = solution_owned_;
+                  r         = assemble(t_new, false);
+                }
+              if (with_matrix)
+                r = assemble(t_new, true);
+            }
+          if (it >= 1)
+            {
+              current_residuals_.push_back(r);
+              if (it == 1)
+                r_first = r;
+              const double tol = std::max(newton_.absolute_tolerance, newton_.relative_tolerance * force_scale_);
+              pcout_ << "    Newton " << std::setw(2) << it << "  |r| = " << std::scientific
+                     << std::setprecision(3) << r << "  (tol " << tol << ")" << std::defaultfloat << '\n';
+              if (r <= tol)
+                {
+                  commit_step();
+                  time_ = t_new;
+                  return true;
+                }
+              if (!std::isfinite(r) || r > 1e8 * std::max(r_first, tol) || it >= newton_.max_iterations)
+                break;
+            }
+          solve_linear(du);
+          constraints_.distribute(du);
+          previous = solution_owned_;
+          solution_owned_ += du;
+          solution_ = solution_owned_;
+          if (it >= 1)
+            r_prev = r;
+        }
+    }
+  catch (const dealii::SolverControl::NoConvergence &e)
+    {
+      pcout_ << "    linear solver did not converge (" << e.last_step << " iterations)\n";
+    }
+  rollback_step();
+  return false;
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::commit_step()
+{
+  for (const auto &cell : triangulation_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      for (auto &d : qp_data_.get_data(cell))
+        {
+          d->material->commit();
+          d->committed_strain = d->trial_strain;
+        }
+  committed_owned_ = solution_owned_;
+  residual_history_.push_back(current_residuals_);
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::rollback_step()
+{
+  for (const auto &cell : triangulation_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      for (auto &d : qp_data_.get_data(cell))
+        {
+          d->material->rollback();
+          d->trial_strain = d->committed_strain;
+        }
+  solution_owned_ = committed_owned_;
+  solution_       = solution_owned_;
+}
+
+template <int dim>
+RunResult QuasiStaticProblem<dim>::run()
+{
+  if (!is_setup_)
+    setup();
+  RunResult    result;
+  double       dt          = stepping_.initial_step;
+  unsigned int last_output = static_cast<unsigned int>(-1);
+  const double t_end       = problem_.end_time;
+  while (time_ < t_end * (1 - 1e-12))
+    {
+      const double t_new = std::min(time_ + dt, t_end);
+      pcout_ << "step " << result.steps + 1 << ": t = " << t_new << " (dt = " << t_new - time_ << ")\n";
+      if (solve_step(t_new))
+        {
+          ++result.steps;
+          const unsigned int its = residual_history_.back().size();
+          result.newton_iterations += its;
+          if (on_step)
+            on_step(time_);
+          if (output_.interval > 0 && result.steps % output_.interval == 0 && !output_.directory.empty())
+            {
+              write_output(result.steps);
+              last_output = result.steps;
+            }
+          if (its <= stepping_.easy_iterations)
+            dt = std::min(dt * stepping_.growth_factor, stepping_.maximum_step);
+        }
+      else
+        {
+          ++result.cutbacks;
+          dt *= stepping_.cutback_factor;
+          pcout_ << "  no convergence: cut back to dt = " << dt << '\n';
+          if (dt < stepping_.minimum_step)
+            {
+              std::ostringstream os;
+              os << "step fell below the minimum (" << stepping_.minimum_step << ") at t = " << time_;
+              result.stop_reason = os.str();
+              pcout_ << "  stop: " << result.stop_reason << '\n';
+              if (checkpoint_hook)
+                checkpoint_hook(time_);
+              break;
+            }
+        }
+    }
+  result.completed  = time_ >= t_end * (1 - 1e-12);
+  result.final_time = time_;
+  if (result.completed)
+    result.stop_reason = "reached the end of the load program";
+  if (!output_.directory.empty() && last_output != result.steps)
+    write_output(result.steps);
+  return result;
+}
+
+template <int dim>
+Tensor<1, dim> QuasiStaticProblem<dim>::reaction(boundary_id boundary) const
+{
+  Tensor<1, dim> f;
+  for (unsigned int c = 0; c < dim; ++c)
+    {
+      const auto it = boundary_dofs_.find({boundary, c});
+      if (it == boundary_dofs_.end())
+        continue;
+      for (const auto i : it->second)
+        if (owned_dofs_.is_element(i))
+          f[c] += unconstrained_residual_(i);
+    }
+  return dealii::Utilities::MPI::sum(f, communicator_);
+}
+
+template <int dim>
+double QuasiStaticProblem<dim>::max_abs_displacement(boundary_id boundary, unsigned int component) const
+{
+  double     m  = 0;
+  const auto it = boundary_dofs_.find({boundary, component});
+  if (it != boundary_dofs_.end())
+    for (const auto i : it->second)
+      if (owned_dofs_.is_element(i))
+        m = std::max(m, std::abs(solution_owned_(i)));
+  return dealii::Utilities::MPI::max(m, communicator_);
+}
+
+template <int dim>
+SymmetricTensor<2, 3> QuasiStaticProblem<dim>::average_stress() const
+{
+  dealii::FEValues<dim> fe_values(fe_, quadrature_, dealii::update_JxW_values);
+  SymmetricTensor<2, 3> sum;
+  double                volume = 0;
+  for (const auto &cell : dof_handler_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      {
+        fe_values.reinit(cell);
+        const auto data = qp_data_.get_data(cell);
+        for (unsigned int q = 0; q < quadrature_.size(); ++q)
+          {
+            sum += data[q]->material->stress() * fe_values.JxW(q);
+            volume += fe_values.JxW(q);
+          }
+      }
+  return dealii::Utilities::MPI::sum(sum, communicator_) / dealii::Utilities::MPI::sum(volume, communicator_);
+}
+
+template <int dim>
+SymmetricTensor<2, 3> QuasiStaticProblem<dim>::average_strain() const
+{
+  dealii::FEValues<dim> fe_values(fe_, quadrature_, dealii::update_JxW_values);
+  SymmetricTensor<2, 3> sum;
+  double                volume = 0;
+  for (const auto &cell : dof_handler_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      {
+        fe_values.reinit(cell);
+        const auto data = qp_data_.get_data(cell);
+        for (unsigned int q = 0; q < quadrature_.size(); ++q)
+          {
+            sum += data[q]->committed_strain * fe_values.JxW(q);
+            volume += fe_values.JxW(q);
+          }
+      }
+  return dealii::Utilities::MPI::sum(sum, communicator_) / dealii::Utilities::MPI::sum(volume, communicator_);
+}
+
+template <int dim>
+double QuasiStaticProblem<dim>::displacement_l2_norm() const
+{
+  return solution_owned_.l2_norm();
+}
+
+template <int dim>
+std::pair<double, double>
+QuasiStaticProblem<dim>::displacement_error(const std::function<Tensor<1, dim>(const Point<dim> &)> &exact) const
+{
+  const dealii::QGauss<dim> q_error(fe_.degree + 2);
+  dealii::FEValues<dim>     fe_values(fe_, q_error,
+                                  dealii::update_values | dealii::update_gradients |
+                                    dealii::update_quadrature_points | dealii::update_JxW_values);
+  const dealii::FEValuesExtractors::Vector displacement(0);
+  std::vector<Tensor<1, dim>>              u(q_error.size());
+  std::vector<Tensor<2, dim>>              g(q_error.size());
+  double                                   l2 = 0, h1 = 0;
+  for (const auto &cell : dof_handler_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      {
+        fe_values.reinit(cell);
+        fe_values[displacement].get_function_values(solution_, u);
+        fe_values[displacement].get_function_gradients(solution_, g);
+        for (unsigned int q = 0; q < q_error.size(); ++q)
+          {
+            const auto x = fe_values.quadrature_point(q);
+            l2 += (u[q] - exact(x)).norm_square() * fe_values.JxW(q);
+            // Exact gradient by central differences: accurate to ~1e-10, far below the errors measured.
+            Tensor<2, dim> ge;
+            const double   h = 1e-6 * std::max(1.0, x.norm());
+            for (unsigned int j = 0; j < dim; ++j)
+              {
+                Point<dim> xp = x, xm = x;
+                xp[j] += h;
+                xm[j] -= h;
+                const auto d = (exact(xp) - exact(xm)) / (2 * h);
+                for (unsigned int i = 0; i < dim; ++i)
+                  ge[i][j] = d[i];
+              }
+            h1 += (g[q] - ge).norm_square() * fe_values.JxW(q);
+          }
+      }
+  return {std::sqrt(dealii::Utilities::MPI::sum(l2, communicator_)),
+          std::sqrt(dealii::Utilities::MPI::sum(h1, communicator_))};
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::write_output(unsigned int step)
+{
+  dealii::TimerOutput::Scope scope(timer_, "output");
+  using namespace dealii;
+  DataOut<dim> data_out;
+  data_out.attach_dof_handler(dof_handler_);
+  std::vector<DataComponentInterpretation::DataComponentInterpretation> interpretation(
+    dim, DataComponentInterpretation::component_is_part_of_vector);
+  data_out.add_data_vector(solution_, std::vector<std::string>(dim, "displacement_m"),
+                           DataOut<dim>::type_dof_data, interpretation);
+
+  // Cell averages over the quadrature points; stress tension positive [Pa], strain [-].
+  const unsigned int n_cells = triangulation_.n_active_cells();
+  const char *names[6] = {"xx", "yy", "zz", "xy", "xz", "yz"};
+  const unsigned int idx[6][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
+  const unsigned int n_comp = dim == 2 ? 4 : 6;
+  std::vector<std::string> field_names;
+  for (const auto &cell : triangulation_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      {
+        field_names = qp_data_.get_data(cell)[0]->material->field_names();
+        break;
+      }
+  std::vector<Vector<float>> stress(n_comp, Vector<float>(n_cells)), strain(n_comp, Vector<float>(n_cells)),
+    fields(field_names.size(), Vector<float>(n_cells));
+  Vector<float> rank(n_cells);
+  for (const auto &cell : triangulation_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      {
+        const auto   data = qp_data_.get_data(cell);
+        const auto   k    = cell->active_cell_index();
+        const double w    = 1.0 / data.size();
+        for (const auto &d : data)
+          {
+            const auto s = d->material->stress();
+            for (unsigned int c = 0; c < n_comp; ++c)
+              {
+                stress[c][k] += w * s[idx[c][0]][idx[c][1]];
+                strain[c][k] += w * d->committed_strain[idx[c][0]][idx[c][1]];
+              }
+            const auto v = d->material->field_values();
+            for (unsigned int f = 0; f < fields.size() && f < v.size(); ++f)
+              fields[f][k] += w * v[f];
+          }
+        rank[k] = Utilities::MPI::this_mpi_process(communicator_);
+      }
+  for (unsigned int c = 0; c < n_comp; ++c)
+    {
+      data_out.add_data_vector(stress[c], std::string("stress_") + names[c] + "_Pa_tension_positive",
+                               DataOut<dim>::type_cell_data);
+      data_out.add_data_vector(strain[c], std::string("strain_") + names[c], DataOut<dim>::type_cell_data);
+    }
+  for (unsigned int f = 0; f < fields.size(); ++f)
+    data_out.add_data_vector(fields[f], internal::vtk_name(field_names[f]), DataOut<dim>::type_cell_data);
+  data_out.add_data_vector(rank, "mpi_rank", DataOut<dim>::type_cell_data);
+  data_out.build_patches(fe_.degree);
+
+  const unsigned int n_ranks = Utilities::MPI::n_mpi_processes(communicator_);
+  const unsigned int me      = Utilities::MPI::this_mpi_process(communicator_);
+  const std::string  stem    = output_.base_name + "_" + Utilities::int_to_string(step, 5);
+  const std::string  piece   = n_ranks == 1 ? stem + ".vtu" : stem + "." + Utilities::int_to_string(me, 4) + ".vtu";
+  {
+    const std::string path = output_.directory + "/" + piece;
+    const std::string tmp  = path + ".tmp";
+    std::ofstream     out(tmp);
+    data_out.write_vtu(out);
+    out.close();
+    if (!out)
+      throw std::runtime_error("cannot write " + tmp);
+    commit_file(tmp, path);
+  }
+  std::string record = piece;
+  if (n_ranks > 1)
+    {
+      record = stem + ".pvtu";
+      if (me == 0)
+        {
+          std::vector<std::string> pieces;
+          for (unsigned int r = 0; r < n_ranks; ++r)
+            pieces.push_back(stem + "." + Utilities::int_to_string(r, 4) + ".vtu");
+          std::ostringstream os;
+          data_out.write_pvtu_record(os, pieces);
+          write_file_atomically(output_.directory + "/" + record, os.str());
+        }
+    }
+  pvd_records_.emplace_back(time_, record);
+  if (me == 0)
+    {
+      std::ostringstream os;
+      DataOutBase::write_pvd_record(os, pvd_records_);
+      write_file_atomically(output_.directory + "/" + output_.base_name + ".pvd", os.str());
+    }
+  // Every rank's piece exists before anyone goes on (the PVTU must not point to missing files).
+  MPI_Barrier(communicator_);
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::pack_cell_state(const typename dealii::Triangulation<dim>::active_cell_iterator &cell,
+                                              std::vector<char> &buffer) const
+{
+  for (const auto &d : qp_data_.get_data(cell))
+    {
+      for (unsigned int i = 0; i < 3; ++i)
+        for (unsigned int j = i; j < 3; ++j)
+          pack_value(buffer, d->committed_strain[i][j]);
+      d->material->pack(buffer);
+    }
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::unpack_cell_state(const typename dealii::Triangulation<dim>::active_cell_iterator &cell,
+                                                const std::vector<char> &buffer, std::size_t &position)
+{
+  for (auto &d : qp_data_.get_data(cell))
+    {
+      for (unsigned int i = 0; i < 3; ++i)
+        for (unsigned int j = i; j < 3; ++j)
+          unpack_value(buffer, position, d->committed_strain[i][j]);
+      d->trial_strain = d->committed_strain;
+      d->material->unpack(buffer, position);
+    }
+}
+} // namespace meniscus::fem

@@ -1,0 +1,155 @@
+// Linear elasticity through the whole FEM path: patch test (2D and 3D, distorted cells, Dirichlet
+// plus traction boundaries) and convergence rates against a manufactured solution.
+#include <deal.II/grid/grid_generator.h>
+#include <deal.II/grid/grid_tools.h>
+
+#include <cmath>
+
+#include "fem/materials.h"
+#include "fem/quasi_static_problem.h"
+#include "tests/fem/fem_test_main.h"
+
+using namespace meniscus::fem;
+using dealii::Point;
+
+namespace
+{
+constexpr double E = 1e7, nu = 0.3;
+
+NewtonSettings tight_newton()
+{
+  NewtonSettings n;
+  n.relative_tolerance = 1e-11;
+  n.absolute_tolerance = 1e-12;
+  return n;
+}
+
+LoadStepping one_step()
+{
+  LoadStepping s;
+  s.initial_step = s.maximum_step = 1.0;
+  return s;
+}
+
+OutputSettings quiet()
+{
+  OutputSettings o;
+  o.verbose = false;
+  return o;
+}
+
+/// Linear field u = A x: constant strain, so any mesh of Q1 (or Q2) cells represents it exactly.
+template <int dim>
+double patch_test()
+{
+  dealii::Tensor<2, dim> A;
+  for (unsigned int i = 0; i < dim; ++i)
+    for (unsigned int j = 0; j < dim; ++j)
+      A[i][j] = 1e-3 * (1 + i + 2 * j) * (i == j ? -1 : 0.5);
+  const auto exact = [A](const Point<dim> &x) { return A * x; };
+  // Stress of the 3D-embedded strain (plane strain in 2D).
+  dealii::Tensor<2, 3> H;
+  for (unsigned int i = 0; i < dim; ++i)
+    for (unsigned int j = 0; j < dim; ++j)
+      H[i][j] = A[i][j];
+  const auto sigma3 = LinearElasticMaterial(E, nu).update(H).stress;
+
+  BoundaryValueProblem<dim> bvp;
+  bvp.name      = "patch test";
+  bvp.make_mesh = [](dealii::parallel::distributed::Triangulation<dim> &tria) {
+    dealii::GridGenerator::subdivided_hyper_cube(tria, 3, 0.0, 1.0, true);
+    // Distort interior vertices; the boundary stays the unit cube.
+    dealii::GridTools::transform(
+      [](const Point<dim> &p) {
+        Point<dim> q = p;
+        double     bubble = 1;
+        for (unsigned int d = 0; d < dim; ++d)
+          bubble *= std::sin(M_PI * p[d]);
+        for (unsigned int d = 0; d < dim; ++d)
+          q[d] += 0.12 * bubble * std::cos(3.0 * p[(d + 1) % dim] + d);
+        return q;
+      },
+      tria);
+  };
+  bvp.material = [](const Point<dim> &) { return std::make_unique<LinearElasticMaterial>(E, nu); };
+  // Dirichlet on the low faces (colorize: 0, 2, 4), exact traction sigma.n on the high ones.
+  for (unsigned int d = 0; d < dim; ++d)
+    for (unsigned int c = 0; c < dim; ++c)
+      bvp.displacements.push_back({dealii::types::boundary_id(2 * d), c,
+                                   [exact, c](const Point<dim> &x, double t) { return t * exact(x)[c]; }});
+  for (unsigned int d = 0; d < dim; ++d)
+    bvp.tractions.push_back({dealii::types::boundary_id(2 * d + 1),
+                             [sigma3](const Point<dim> &, const dealii::Tensor<1, dim> &n, double t) {
+                               dealii::Tensor<1, dim> tr;
+                               for (unsigned int i = 0; i < dim; ++i)
+                                 for (unsigned int j = 0; j < dim; ++j)
+                                   tr[i] += t * sigma3[i][j] * n[j];
+                               return tr;
+                             }});
+  QuasiStaticProblem<dim> problem(MPI_COMM_WORLD, bvp, 1, tight_newton(), one_step(), {}, quiet());
+  const auto              result = problem.run();
+  EXPECT_TRUE(result.completed);
+  const auto err = problem.displacement_error(exact);
+  // Average stress must equal the exact (uniform) stress, out-of-plane component included.
+  EXPECT_NEAR((problem.average_stress() - sigma3).norm() / sigma3.norm(), 0.0, 1e-10);
+  return err.first / 1e-3;
+}
+
+// A displacement of order 1e-3 m solved with residual tolerance 1e-11: round-off is ~1e-13; an
+// error in assembly, traction integration or the 2D->3D embedding gives O(1e-4) or more.
+TEST(PatchTest, PlaneStrainDistortedQ1IsExact) { EXPECT_LT(patch_test<2>(), 1e-10); }
+TEST(PatchTest, ThreeDimensionalDistortedQ1IsExact) { EXPECT_LT(patch_test<3>(), 1e-10); }
+
+/// u = A (phi, phi), phi = sin(pi x) sin(pi y) on the unit square, u = 0 on the boundary; the body
+/// force is -div(sigma(u)) = -A pi^2 [-2 mu phi + (lambda + mu)(cos pi x cos pi y - phi)] per component.
+std::pair<double, double> manufactured_error(unsigned int degree, unsigned int cells)
+{
+  const double amplitude = 1e-3;
+  const double lambda = E * nu / ((1 + nu) * (1 - 2 * nu)), mu = E / (2 * (1 + nu));
+  const auto   exact = [amplitude](const Point<2> &x) {
+    const double phi = amplitude * std::sin(M_PI * x[0]) * std::sin(M_PI * x[1]);
+    return dealii::Tensor<1, 2>({phi, phi});
+  };
+  BoundaryValueProblem<2> bvp;
+  bvp.name      = "manufactured solution";
+  bvp.make_mesh = [cells](dealii::parallel::distributed::Triangulation<2> &tria) {
+    dealii::GridGenerator::subdivided_hyper_cube(tria, cells, 0.0, 1.0);
+  };
+  bvp.material = [](const Point<2> &) { return std::make_unique<LinearElasticMaterial>(E, nu); };
+  for (unsigned int c = 0; c < 2; ++c)
+    bvp.displacements.push_back({0, c, [](const Point<2> &, double) { return 0.0; }});
+  bvp.body_force = [=](const Point<2> &x, double t) {
+    const double phi = std::sin(M_PI * x[0]) * std::sin(M_PI * x[1]);
+    const double mix = std::cos(M_PI * x[0]) * std::cos(M_PI * x[1]) - phi;
+    const double f   = -t * amplitude * M_PI * M_PI * (-2 * mu * phi + (lambda + mu) * mix);
+    return dealii::Tensor<1, 2>({f, f});
+  };
+  QuasiStaticProblem<2> problem(MPI_COMM_WORLD, bvp, degree, tight_newton(), one_step(), {}, quiet());
+  EXPECT_TRUE(problem.run().completed);
+  return problem.displacement_error(exact);
+}
+
+void check_rates(unsigned int degree, const std::vector<unsigned int> &cells, double min_l2_rate, double min_h1_rate)
+{
+  std::vector<std::pair<double, double>> e;
+  for (const auto n : cells)
+    e.push_back(manufactured_error(degree, n));
+  for (std::size_t k = 1; k < e.size(); ++k)
+    {
+      const double l2_rate = std::log(e[k - 1].first / e[k].first) / std::log(double(cells[k]) / cells[k - 1]);
+      const double h1_rate = std::log(e[k - 1].second / e[k].second) / std::log(double(cells[k]) / cells[k - 1]);
+      std::cout << "Q" << degree << " h = 1/" << cells[k] << ": L2 error " << e[k].first << " m (rate " << l2_rate
+                << "), H1 error " << e[k].second << " (rate " << h1_rate << ")\n";
+      if (k + 1 == e.size())
+        {
+          EXPECT_GT(l2_rate, min_l2_rate);
+          EXPECT_GT(h1_rate, min_h1_rate);
+        }
+    }
+}
+
+// Asymptotic rates are p + 1 in L2 and p in H1; the thresholds leave 0.2 for the pre-asymptotic
+// range on these coarse meshes, and fail for a rate one order lower (e.g. a wrong quadrature).
+TEST(ManufacturedSolution, Q1RatesAreTwoAndOne) { check_rates(1, {8, 16, 32}, 1.8, 0.9); }
+TEST(ManufacturedSolution, Q2RatesAreThreeAndTwo) { check_rates(2, {4, 8, 16}, 2.8, 1.8); }
+} // namespace

@@ -2,3 +2,5 @@
 # Run them through benchmarks/run.sh NAME (never as tests).
 add_executable(bench_dem_throughput dem_throughput.cc)
 target_link_libraries(bench_dem_throughput PRIVATE dem)
+add_executable(bench_seed_table1 seed_table1/campaign.cc)
+target_link_libraries(bench_seed_table1 PRIVATE dem)

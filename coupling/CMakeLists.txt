@@ -5,7 +5,8 @@ add_executable(meniscus
   app/output.cc
   app/dem_parameters.cc
   app/rve_command.cc
-  app/bvp_command.cc)
+  app/bvp_command.cc
+  app/shear_box_command.cc)
 target_include_directories(meniscus PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(meniscus dem fem)
 target_compile_definitions(meniscus PRIVATE

@@ -7,6 +7,7 @@ add_library(dem STATIC
   io.cc
   packing.cc
   program.cc
+  shear_box.cc
   vtk.cc)
 target_include_directories(dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dem PUBLIC Eigen3::Eigen)

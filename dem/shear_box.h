@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "dem/cell.h"
+#include "dem/packing.h"
 
 namespace meniscus::dem
 {
@@ -183,4 +184,70 @@ BoxMicro shear_zone_micro(const ShearBox &box, double half_thickness);
 /// z in [0, height], at rest. Throws RunError when they do not fit.
 void fill_box_randomly(ShearBox &box, const std::vector<double> &diameters, double height,
                        std::uint64_t seed);
+
+/// One direct shear test, as `meniscus shear-box` runs it. SI units; stresses compression
+/// positive (soil mechanics).
+struct ShearTestSpec
+{
+  Material      material;            ///< grain-grain laws (friction = the grain friction)
+  double        wall_friction = 0.4; ///< [-]
+  bool          wall_bridges  = false;
+  std::size_t   n_grains = 7307;
+  SizeSpec      sizes;               ///< grain diameters
+  std::uint64_t seed = 1;
+  double length = 0.04, width = 0.04; ///< box length (x, shear) and y period [m]
+  /// Nominal solid fraction that sets the box height H = V_solid / (phi L W) [-].
+  double nominal_solid_fraction = 0.6;
+  double gas_solid_fraction     = 0.25;  ///< of the random gas the grains are dropped from [-]
+  double preparation_friction   = 0.4;   ///< grain friction while depositing [-]
+  double preparation_stress     = 100.0; ///< plate stress during deposition [Pa]
+  double preparation_damping    = 0.2;   ///< Cundall local damping while depositing [-]
+  double time_step_factor = 0.2;         ///< dt = factor sqrt(m_min/k_n) [-]
+  double skin_factor      = 0.15;        ///< Verlet skin / <D> [-]
+  double normal_stress    = 300.0;       ///< sigma_n on the shear plane (plate + grains above) [Pa]
+  double water_content    = 0.0;         ///< w [-]
+  double shear_velocity   = 0.005;       ///< [m/s]
+  double travel           = 0.004;       ///< horizontal displacement at the end [m]
+  double residual_from    = 0.5;         ///< residual window: u in [residual_from travel, travel] [-]
+  double zone_half_thickness = 0.004;    ///< half thickness of the measured shear zone [m]
+  double relax_ufr        = 0.02;        ///< equilibrium before shearing: unbalanced force ratio [-]
+  std::int64_t max_relax_steps = 40000;  ///< per relaxation (dry load, then wet) [steps]
+  std::int64_t max_preparation_steps = 400000;
+  std::string  sample_in, sample_out;    ///< load a prepared sample / save the prepared one
+  std::string  history_csv;              ///< empty: no CSV
+  std::int64_t output_interval = 200;    ///< steps per CSV row (values averaged over them)
+  bool         progress = false;
+};
+
+struct ShearTestResult
+{
+  double box_height_nominal = 0.0; ///< H = V_solid / (phi L W) [m]
+  double sample_height = 0.0;      ///< plate height before shearing [m]
+  double split = 0.0;              ///< height of the shear plane [m]
+  double box_solid_fraction = 0.0; ///< V_solid / (L W plate_z) before shearing [-]
+  double plate_stress = 0.0;       ///< plate load / S [Pa]
+  double normal_stress = 0.0;      ///< sigma_n on the shear plane, mean over the window [Pa]
+  double residual_shear_stress = 0.0;     ///< mean tau over the window [Pa]
+  double residual_shear_stress_std = 0.0; ///< std of the row-averaged tau in the window [Pa]
+  double residual_shear_stress_lower = 0.0; ///< the same from the lower half's reaction [Pa]
+  double peak_shear_stress = 0.0;  ///< largest row-averaged tau [Pa]
+  double plate_rise = 0.0;         ///< plate displacement at the end, up positive [m]
+  double inertial_number = 0.0;    ///< (V / 2 h_zone) <D> sqrt(rho_s / sigma_n) [-]
+  double stiffness_number = 0.0;   ///< k_n / (sigma_n <D>) [-]
+  double time_step = 0.0;          ///< [s]
+  std::int64_t steps = 0, shear_steps = 0;
+  double wall_s = 0.0, preparation_wall_s = 0.0;
+  bool   nan_seen = false;
+  BoxMicro sample_at_wetting, sample_end, zone_end;
+  WaterState water;
+};
+
+/// Deposition under gravity: a random gas in a tall box, grains and a dead-weight plate fall
+/// together with the preparation friction until equilibrium; the shear plane is then put at
+/// half the sample height.
+void prepare_sample(ShearBox &box, const ShearTestSpec &spec);
+/// Prepares (or loads), loads to sigma_n, wets, relaxes and shears; writes the CSV.
+ShearTestResult run_shear_test(const ShearTestSpec &spec);
+/// Columns of the history CSV (name [unit]).
+std::vector<std::string> shear_history_columns();
 } // namespace meniscus::dem

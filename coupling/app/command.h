@@ -39,4 +39,5 @@ std::vector<Command> all_commands();
 // Factories, each in its own translation unit.
 Command rve_command();
 Command bvp_command();
+Command shear_box_command();
 } // namespace meniscus::app

@@ -4,6 +4,6 @@ namespace meniscus::app
 {
 std::vector<Command> all_commands()
 {
-  return {rve_command(), bvp_command()};
+  return {rve_command(), bvp_command(), shear_box_command()};
 }
 } // namespace meniscus::app

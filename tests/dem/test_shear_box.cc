@@ -1,0 +1,146 @@
+// The wall-bounded direct shear box: wall contacts against closed forms, then a reduced
+// campaign (2 water contents x 2 normal stresses) checking what must hold at any size.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "dem/shear_box.h"
+
+using namespace meniscus::dem;
+
+namespace
+{
+/// One grain of radius r above the bottom wall of a wide box, plate far above.
+ShearBox one_grain(double r, double gap)
+{
+  ShearBox b;
+  b.length = b.width = 0.02;
+  b.split   = 0.01;
+  b.plate_z = 0.05;
+  b.plate_fixed = true;
+  b.material.tangential_law = TangentialLaw::cundall_strack;
+  b.material.tangential_stiffness = 2.0 / 7.0 * b.material.normal_stiffness;
+  b.grains.add(Vec3(0.01, 0.01, r + gap), r, b.material.density);
+  b.set_time_step_factor(0.05);
+  b.initialize();
+  return b;
+}
+} // namespace
+
+// A grain at rest on the bottom wall carries its weight: the wall force is m g and the overlap
+// m g / k_n. Damping makes the final state static; tolerance 1e-6 relative is far above the
+// round-off of 2e4 steps and far below any wrong sign or factor.
+TEST(ShearBoxWall, GrainOnBottomCarriesItsWeight)
+{
+  const double r = 1e-3;
+  ShearBox b = one_grain(r, 0.0);
+  b.run(20000);
+  const double mg = b.grains.m[0] * 9.81;
+  EXPECT_NEAR(b.wall_forces()[0].z(), -mg, 1e-6 * mg); // force of the grain on the wall: down
+  EXPECT_NEAR(b.grains.x[0].z() - r, -mg / b.material.normal_stiffness, 1e-6 * mg / b.material.normal_stiffness);
+  EXPECT_LT(b.grains.v[0].norm(), 1e-9);
+}
+
+// The wall is an infinite-mass partner: a grain sliding at constant velocity along the
+// bottom under gravity with Coulomb friction decelerates at mu g (its spin picks up part of
+// the impulse: for a sphere, translation stops when v = 5/7 v0 rolls without slip).
+TEST(ShearBoxWall, SlidingGrainReachesRollingAtFiveSevenths)
+{
+  const double r = 1e-3;
+  ShearBox b = one_grain(r, 0.0);
+  b.run(20000); // settle
+  b.grains.v[0] = Vec3(0.05, 0, 0);
+  b.wall_friction = 0.3;
+  b.run(40000);
+  // Rolling without slip: v = omega r. 2 % covers the tangential-spring elasticity.
+  EXPECT_NEAR(b.grains.v[0].x(), 5.0 / 7.0 * 0.05, 0.02 * 0.05);
+  EXPECT_NEAR(b.grains.w[0].y() * r, b.grains.v[0].x(), 0.02 * 0.05);
+}
+
+// A wall bridge: the Soulie law (eq. 3) with both radii equal to the grain radius (the wall
+// is the grain's mirror image, documented in shear_box.h), at the gap between grain surface
+// and wall. Checked at a distance, where nothing else acts, against the closed form.
+TEST(ShearBoxWall, WallBridgeGivesSoulieForceWithMirrorRadius)
+{
+  const double r = 1e-3;
+  ShearBox b = one_grain(r, 0.0);
+  b.gravity = Vec3::Zero();
+  b.wall_bridges = true;
+  b.grains.x[0].z() = r - 1e-7; // touching
+  b.initialize();
+  b.set_water_content(0.01);
+  const double v_b = 0.01 * b.material.density * b.solid_volume() / b.material.water_density;
+  const double gap = 2e-5;
+  b.grains.x[0].z() = r + gap;
+  b.grains.v[0].setZero();
+  b.run(1);
+  const auto law = law::soulie_bridge(r, r, v_b, 0.073, 0.0);
+  const double expected = law::capillary_force(law, gap);
+  EXPECT_EQ(b.n_wall_bridges(), 1);
+  // The whole water goes to the only contact; the force on the wall is -f_c (pulled up).
+  EXPECT_NEAR(b.wall_forces()[0].z(), -expected, 1e-9 * std::abs(expected));
+  EXPECT_LT(expected, 0.0);
+}
+
+// Reduced campaign: a few hundred grains, 2 water contents x 2 normal stresses, one sample.
+TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
+{
+  ShearTestSpec base;
+  base.n_grains = 400;
+  base.length = base.width = 0.014;
+  base.sizes.d_min = 0.8e-3;
+  base.sizes.d_max = 2.5e-3;
+  base.material.normal_stiffness = 700.0;
+  base.material.friction = 0.5;
+  base.material.tangential_law = TangentialLaw::cundall_strack;
+  base.material.tangential_stiffness = 2.0 / 7.0 * 700.0;
+  base.material.damping_ratio = law::damping_ratio_from_restitution(0.5);
+  base.wall_friction = 0.5;
+  base.preparation_friction = 0.3;
+  base.shear_velocity = 0.01;
+  base.travel = 0.0025;
+  base.zone_half_thickness = 0.003;
+  base.sample_out = ::testing::TempDir() + "/box_sample.txt";
+  ShearTestSpec prep = base;
+  prep.travel = 1e-5;
+  run_shear_test(prep); // prepares and saves the sample
+  base.sample_out.clear();
+  base.sample_in = ::testing::TempDir() + "/box_sample.txt";
+
+  const double stresses[2] = {200.0, 400.0};
+  const double waters[2]   = {0.0, 0.01};
+  double c[2], tan_phi[2], spread = 0.0;
+  for (int k = 0; k < 2; ++k)
+    {
+      double tau[2];
+      for (int s = 0; s < 2; ++s)
+        {
+          ShearTestSpec spec = base;
+          spec.normal_stress = stresses[s];
+          spec.water_content = waters[k];
+          const auto r = run_shear_test(spec);
+          ASSERT_FALSE(r.nan_seen);
+          ASSERT_TRUE(std::isfinite(r.residual_shear_stress));
+          tau[s] = r.residual_shear_stress;
+          spread = std::max(spread, r.residual_shear_stress_std);
+          std::printf("w = %.3f sigma = %.0f Pa: tau = %.1f +- %.1f Pa, z = %.2f\n", waters[k],
+                      r.normal_stress, tau[s], r.residual_shear_stress_std, r.sample_end.z);
+        }
+      tan_phi[k] = (tau[1] - tau[0]) / (stresses[1] - stresses[0]);
+      c[k]       = tau[0] - tan_phi[k] * stresses[0];
+    }
+  std::printf("dry: c = %.1f Pa tan phi = %.3f; wet: c = %.1f Pa tan phi = %.3f; scatter %.1f Pa\n",
+              c[0], tan_phi[0], c[1], tan_phi[1], spread);
+  // Dry cohesion is zero up to the scatter of the residual stress (a two-point fit amplifies
+  // each tau's error by up to sigma_max/(sigma_max - sigma_min) = 2, hence 3 x spread).
+  EXPECT_LT(std::abs(c[0]), 3.0 * spread + 15.0);
+  // Wet cohesion clearly positive: the eq. 5 estimate at this size is ~100 Pa.
+  EXPECT_GT(c[1], std::abs(c[0]) + 20.0);
+  // Frictional spheres between frames: tan phi between 0.2 and 0.9 whatever the size.
+  for (double t : tan_phi)
+    {
+      EXPECT_GT(t, 0.2);
+      EXPECT_LT(t, 0.9);
+    }
+}

@@ -222,7 +222,7 @@ std::vector<std::string> footing_history_header()
 std::vector<double> footing_history_row(const QuasiStaticProblem<2> &problem, const FootingParameters &p, double t)
 {
   const double R = -problem.reaction(boundary::footing)[1]; // the footing pushes down: R_y < 0
-  return {t, p.final_settlement * std::clamp(t - 1, 0.0, 1.0), R / (p.footing_width / 2), 2 * R};
+  return {t, p.final_settlement * std::clamp(t - 1, 0.0, 1.0), R / (p.footing_width / 2) + 0.0, 2 * R + 0.0};
 }
 
 std::vector<std::string> cut_history_header()

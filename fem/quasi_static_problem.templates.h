@@ -389,7 +389,9 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
                   time_ = t_new;
                   return true;
                 }
-              if (!std::isfinite(r) || r > 1e8 * std::max(r_first, tol) || it >= newton_.max_iterations)
+              // A residual three orders above the first one means Newton left the basin of
+              // attraction; cutting back is cheaper than iterating on.
+              if (!std::isfinite(r) || r > 1e3 * std::max(r_first, tol) || it >= newton_.max_iterations)
                 break;
             }
           solve_linear(du);
@@ -404,6 +406,12 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
   catch (const dealii::SolverControl::NoConvergence &e)
     {
       pcout_ << "    linear solver did not converge (" << e.last_step << " iterations)\n";
+    }
+  catch (const dealii::ExceptionBase &e)
+    {
+      // A singular tangent (e.g. every point of a region at the apex) makes the direct solver
+      // fail; on every rank alike, since the factorisation is collective. Treated as a failed step.
+      pcout_ << "    linear solver failed: " << e.get_exc_name() << '\n';
     }
   rollback_step();
   return false;

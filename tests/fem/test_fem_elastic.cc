@@ -1,10 +1,16 @@
 // Linear elasticity through the whole FEM path: patch test (2D and 3D, distorted cells, Dirichlet
 // plus traction boundaries) and convergence rates against a manufactured solution.
 #include <deal.II/grid/grid_generator.h>
+#include <deal.II/grid/grid_out.h>
 #include <deal.II/grid/grid_tools.h>
 
-#include <cmath>
+#include <filesystem>
+#include <fstream>
 
+#include <cmath>
+#include <unistd.h>
+
+#include "fem/boundary_problems.h"
 #include "fem/materials.h"
 #include "fem/quasi_static_problem.h"
 #include "tests/fem/fem_test_main.h"
@@ -152,4 +158,41 @@ void check_rates(unsigned int degree, const std::vector<unsigned int> &cells, do
 // range on these coarse meshes, and fail for a rate one order lower (e.g. a wrong quadrature).
 TEST(ManufacturedSolution, Q1RatesAreTwoAndOne) { check_rates(1, {8, 16, 32}, 1.8, 0.9); }
 TEST(ManufacturedSolution, Q2RatesAreThreeAndTwo) { check_rates(2, {4, 8, 16}, 2.8, 1.8); }
+
+/// A Gmsh file with the documented boundary tags gives the same biaxial answer as the generated
+/// mesh (elastic, so the comparison is exact up to round-off).
+TEST(MeshFile, GmshMeshWithBoundaryTagsGivesTheGeneratedAnswer)
+{
+  CompressionTestParameters p;
+  p.cells_across = 2, p.cells_high = 4, p.refinements = 0, p.final_axial_strain = 0.01;
+  const auto material = [](const Point<2> &) { return std::make_unique<LinearElasticMaterial>(E, nu); };
+  const std::string file = (std::filesystem::temp_directory_path() /
+                            ("fem_mesh_" + std::to_string(::getpid()) + ".msh")).string();
+  {
+    dealii::Triangulation<2> tria;
+    // colorize: 0 x-min, 1 x-max, 2 y-min, 3 y-max, the numbering of fem::boundary.
+    dealii::GridGenerator::subdivided_hyper_rectangle(tria, {2, 4}, Point<2>(0, 0), Point<2>(p.width / 2, p.height), true);
+    dealii::GridOut out;
+    out.set_flags(dealii::GridOutFlags::Msh(true, false)); // write boundary faces with their ids
+    std::ofstream os(file);
+    out.write_msh(tria, os);
+  }
+  std::vector<double> rows[2];
+  for (int k = 0; k < 2; ++k)
+    {
+      CompressionTestParameters q = p;
+      if (k == 1)
+        q.mesh_file = file;
+      LoadStepping s;
+      s.initial_step = s.maximum_step = 0.5;
+      QuasiStaticProblem<2> problem(MPI_COMM_WORLD, compression_test<2>(q, material), 1, tight_newton(), s, {}, quiet());
+      problem.on_step = [&](double t) { rows[k] = compression_history_row(problem, q, t); };
+      EXPECT_TRUE(problem.run().completed);
+    }
+  std::filesystem::remove(file);
+  ASSERT_EQ(rows[0].size(), rows[1].size());
+  EXPECT_GT(rows[0][2], 1e5); // axial stress above the confinement: the platen moved
+  for (std::size_t c = 0; c < rows[0].size(); ++c)
+    EXPECT_NEAR(rows[0][c], rows[1][c], 1e-9 * std::abs(rows[0][2])) << "column " << c;
+}
 } // namespace

@@ -107,9 +107,13 @@ TEST(VerticalCut, CriticalHeightWithinLimitAnalysisBounds)
   EXPECT_LT(N, 3.83);
 }
 
-TEST(Newton, ConsistentTangentConvergesQuadratically)
+namespace
 {
-  // Frictional, associated Drucker-Prager under the footing, one step deep into plastic flow.
+/// Residual sequence of one step deep into plastic flow under the footing (frictional,
+/// associated Drucker-Prager with hardening), and the largest convergence-order estimate
+/// log(r_{k+1}/r_k) / log(r_k/r_{k-1}) before the round-off floor.
+std::pair<std::vector<double>, double> newton_residuals(NewtonSettings::Tangent tangent)
+{
   FootingParameters f = prandtl_footing();
   f.refinements       = 0;
   DruckerPragerParameters p = tresca(1e4);
@@ -119,26 +123,42 @@ TEST(Newton, ConsistentTangentConvergesQuadratically)
   n.relative_tolerance = 1e-13;
   n.absolute_tolerance = 0;
   n.line_search        = false;
+  n.tangent            = tangent;
+  n.max_iterations     = 200;
   LoadStepping s;
-  s.initial_step = 1.04, s.maximum_step = 1.04; // t = 1.04: settlement 4 mm, beyond first yield
+  s.initial_step = s.maximum_step = 1.04; // t = 1.04: settlement 4 mm, beyond first yield
   auto bvp       = strip_footing(f, drucker_prager(p));
   bvp.end_time   = 1.04;
   QuasiStaticProblem<2> problem(MPI_COMM_WORLD, bvp, 2, n, s, {}, quiet());
-  ASSERT_TRUE(problem.run().completed);
-  const auto &r = problem.residual_history().back();
-  std::cout << "Newton residuals [N/m]:";
-  for (const double x : r)
-    std::cout << ' ' << x;
-  std::cout << '\n';
-  ASSERT_GE(r.size(), 3u);
-  // Quadratic: log(r_{k+1}/r_k) / log(r_k/r_{k-1}) -> 2 over the last iterations before the
-  // round-off floor. A tangent that misses a term converges linearly (ratio ~1).
-  double best = 0;
+  EXPECT_TRUE(problem.run().completed);
+  const auto r    = problem.residual_history().back();
+  double     best = 0;
   for (std::size_t k = 1; k + 1 < r.size(); ++k)
     if (r[k + 1] > 1e-12 * r[0])
       best = std::max(best, std::log(r[k + 1] / r[k]) / std::log(r[k] / r[k - 1]));
-  std::cout << "largest convergence order estimate " << best << '\n';
-  EXPECT_GT(best, 1.7);
-  const double yielded = problem.average_strain().norm();
-  EXPECT_GT(yielded, 0.0);
+  return {r, best};
+}
+} // namespace
+
+TEST(Newton, ModifiedNewtonIsOnlyLinearOnTheSameStep)
+{
+  // Shows the order test below discriminates: the tangent of the first iteration kept for the
+  // whole step converges linearly (order ~1).
+  const auto [r, order] = newton_residuals(NewtonSettings::Tangent::step_initial);
+  std::cout << "modified Newton: " << r.size() << " iterations, largest order estimate " << order << '\n';
+  EXPECT_LT(order, 1.3);
+  EXPECT_GT(r.size(), 6u);
+}
+
+TEST(Newton, ConsistentTangentConvergesQuadraticallyOnTheSameStep)
+{
+  const auto [r, order] = newton_residuals(NewtonSettings::Tangent::consistent);
+  std::cout << "Newton residuals [N/m]:";
+  for (const double x : r)
+    std::cout << ' ' << x;
+  std::cout << "\nlargest convergence order estimate " << order << '\n';
+  ASSERT_GE(r.size(), 3u);
+  // Quadratic: the order estimate -> 2 over the last iterations before the round-off floor. A
+  // tangent that misses a term converges linearly (~1, as the modified Newton above).
+  EXPECT_GT(order, 1.7);
 }

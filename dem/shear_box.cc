@@ -135,6 +135,12 @@ double ShearBox::weight_above_split() const
   return -m * gravity.z();
 }
 
+double ShearBox::normal_stress_on_plane() const
+{
+  // Frames 4 and 6 are the upper faces; the flange (5) touches grains of the lower half only.
+  return (wall_force_[plate_index].z() + weight_above_split() + wall_force_[4].z() + wall_force_[6].z()) / area();
+}
+
 Vec3 ShearBox::branch(const BoxPair &p) const
 {
   Vec3 b = grains.x[p.j] - grains.x[p.i];
@@ -853,7 +859,7 @@ std::int64_t relax(ShearBox &box, double tol, std::int64_t max_steps, double dam
 std::vector<std::string> shear_history_columns()
 {
   return {"time [s]", "displacement [m]", "shear stress [Pa]", "shear stress lower [Pa]",
-          "normal stress [Pa]", "plate rise [m]", "liquid bonds per grain [-]",
+          "normal stress [Pa]", "normal stress on plane [Pa]", "plate rise [m]", "liquid bonds per grain [-]",
           "coordination [-]", "unbalanced force ratio [-]", "water in bridges [m^3]"};
 }
 
@@ -966,7 +972,8 @@ ShearTestResult run_shear_test(const ShearTestSpec &spec)
   const auto n_shear = static_cast<std::int64_t>(std::ceil(spec.travel / (spec.shear_velocity * box.dt)));
   const std::int64_t every = std::max<std::int64_t>(1, spec.output_interval);
   std::vector<double> window_tau, window_tau_lower, window_sigma;
-  double acc_tau = 0.0, acc_low = 0.0, acc_sig = 0.0;
+  std::vector<double> window_sigma_plane;
+  double acc_tau = 0.0, acc_low = 0.0, acc_sig = 0.0, acc_plane = 0.0;
   std::int64_t acc_n = 0;
   for (std::int64_t s = 0; s < n_shear; ++s)
     {
@@ -981,29 +988,33 @@ ShearTestResult run_shear_test(const ShearTestSpec &spec)
       acc_tau += tau;
       acc_low += box.shear_stress_lower();
       acc_sig += box.plate_load / box.area();
+      acc_plane += box.wall_forces()[ShearBox::plate_index].z() + box.wall_forces()[4].z() + box.wall_forces()[6].z();
       ++acc_n;
       if (acc_n == every || s + 1 == n_shear)
         {
           const double t_row = acc_tau / acc_n, l_row = acc_low / acc_n;
           // sigma_n: the plate's dead weight plus the grains above the plane (sampled once a row).
-          const double sig = acc_sig / acc_n + box.weight_above_split() / box.area();
+          const double above = box.weight_above_split() / box.area();
+          const double sig = acc_sig / acc_n + above;
+          const double plane = acc_plane / acc_n / box.area() + above;
           r.peak_shear_stress = std::max(r.peak_shear_stress, t_row);
           if (box.displacement >= spec.residual_from * spec.travel)
             {
               window_tau.push_back(t_row);
               window_tau_lower.push_back(l_row);
               window_sigma.push_back(sig);
+              window_sigma_plane.push_back(plane);
             }
           if (!spec.history_csv.empty())
             {
-              csv.add_row({box.time, box.displacement, t_row, l_row, sig, box.plate_z - plate0,
+              csv.add_row({box.time, box.displacement, t_row, l_row, sig, plane, box.plate_z - plate0,
                            2.0 * box.n_bridges() / box.grains.size(),
                            2.0 * box.n_contacts() / box.grains.size(), box.unbalanced_force_ratio(),
                            box.water_in_bridges()});
               if (csv.n_rows() % 200 == 0)
                 csv.flush();
             }
-          acc_tau = acc_low = acc_sig = 0.0;
+          acc_tau = acc_low = acc_sig = acc_plane = 0.0;
           acc_n = 0;
           progress.update(double(s + 1) / n_shear);
         }
@@ -1014,6 +1025,7 @@ ShearTestResult run_shear_test(const ShearTestSpec &spec)
   r.residual_shear_stress = mean(window_tau);
   r.residual_shear_stress_lower = mean(window_tau_lower);
   r.normal_stress = mean(window_sigma);
+  r.normal_stress_on_plane = mean(window_sigma_plane);
   double var = 0.0;
   for (double t : window_tau)
     var += (t - r.residual_shear_stress) * (t - r.residual_shear_stress);

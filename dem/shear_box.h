@@ -111,6 +111,13 @@ public:
   /// Normal stress on the shear plane, compression positive: (plate load + weight of the
   /// grains above the plane) / S, as in the paper's sigma = g (m_N / S + rho h) [Pa].
   double normal_stress() const { return (plate_load + weight_above_split()) / area(); }
+  /// Normal stress transmitted across the shear plane, from the vertical equilibrium of the
+  /// upper body (plate + upper frames + grains above the plane): (force of the grains on the
+  /// plate + their weight above the plane + the vertical forces of the grains on the upper
+  /// frames' faces) / S, compression positive [Pa]. Differs from normal_stress() by the wall
+  /// friction on the upper frames (a silo effect, or a drag when the sample dilates) and the
+  /// grains' inertia.
+  double normal_stress_on_plane() const;
   /// Net force exerted by the grains on each wall, in walls() order [N].
   const std::vector<Vec3> &wall_forces() const { return wall_force_; }
 
@@ -190,7 +197,7 @@ void fill_box_randomly(ShearBox &box, const std::vector<double> &diameters, doub
 struct ShearTestSpec
 {
   Material      material;            ///< grain-grain laws (friction = the grain friction)
-  double        wall_friction = 0.4; ///< [-]
+  double        wall_friction = 0.3; ///< [-]
   bool          wall_bridges  = false;
   std::size_t   n_grains = 7307;
   SizeSpec      sizes;               ///< grain diameters
@@ -199,19 +206,19 @@ struct ShearTestSpec
   /// Nominal solid fraction that sets the box height H = V_solid / (phi L W) [-].
   double nominal_solid_fraction = 0.6;
   double gas_solid_fraction     = 0.25;  ///< of the random gas the grains are dropped from [-]
-  double preparation_friction   = 0.4;   ///< grain friction while depositing [-]
+  double preparation_friction   = 0.3;   ///< grain friction while depositing [-]
   double preparation_stress     = 100.0; ///< plate stress during deposition [Pa]
   double preparation_damping    = 0.2;   ///< Cundall local damping while depositing [-]
-  double time_step_factor = 0.2;         ///< dt = factor sqrt(m_min/k_n) [-]
+  double time_step_factor = 0.3;         ///< dt = factor sqrt(m_min/k_n) [-]
   double skin_factor      = 0.15;        ///< Verlet skin / <D> [-]
   double normal_stress    = 300.0;       ///< sigma_n on the shear plane (plate + grains above) [Pa]
   double water_content    = 0.0;         ///< w [-]
-  double shear_velocity   = 0.005;       ///< [m/s]
-  double travel           = 0.004;       ///< horizontal displacement at the end [m]
+  double shear_velocity   = 0.0049;      ///< [m/s]
+  double travel           = 0.003;       ///< horizontal displacement at the end [m]
   double residual_from    = 0.5;         ///< residual window: u in [residual_from travel, travel] [-]
   double zone_half_thickness = 0.004;    ///< half thickness of the measured shear zone [m]
   double relax_ufr        = 0.02;        ///< equilibrium before shearing: unbalanced force ratio [-]
-  std::int64_t max_relax_steps = 40000;  ///< per relaxation (dry load, then wet) [steps]
+  std::int64_t max_relax_steps = 10000;  ///< per relaxation (dry load, then wet) [steps]
   std::int64_t max_preparation_steps = 400000;
   std::string  sample_in, sample_out;    ///< load a prepared sample / save the prepared one
   std::string  history_csv;              ///< empty: no CSV
@@ -227,6 +234,7 @@ struct ShearTestResult
   double box_solid_fraction = 0.0; ///< V_solid / (L W plate_z) before shearing [-]
   double plate_stress = 0.0;       ///< plate load / S [Pa]
   double normal_stress = 0.0;      ///< sigma_n on the shear plane, mean over the window [Pa]
+  double normal_stress_on_plane = 0.0; ///< ShearBox::normal_stress_on_plane(), window mean [Pa]
   double residual_shear_stress = 0.0;     ///< mean tau over the window [Pa]
   double residual_shear_stress_std = 0.0; ///< std of the row-averaged tau in the window [Pa]
   double residual_shear_stress_lower = 0.0; ///< the same from the lower half's reaction [Pa]

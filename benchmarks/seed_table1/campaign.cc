@@ -6,10 +6,10 @@
 // Usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic]
 //
 // The grain parameters are set once here (and in examples/shear_box/main.prm), never per water
-// content: glass (rho_s = 2600 kg/m^3), k_n = 700 N/m (k_n/(sigma <D>) = 2100 at 200 Pa, the
-// rigid-grain regime), restitution 0.5, grain and wall friction 0.5 (glass on glass, dry, 0.4-0.6
-// measured), Cundall-Strack tangential spring k_t = 2/7 k_n (see README.md for why not eq. 2's
-// viscous law), water gamma = 0.073 N/m, theta = 0.
+// content: glass (rho_s = 2600 kg/m^3), k_n = 400 N/m (k_n/(sigma <D>) = 1200 at 200 Pa, the
+// rigid-grain regime), restitution 0.5, grain and wall friction 0.3, Cundall-Strack tangential
+// spring k_t = 2/7 k_n (see README.md for these choices and for why not eq. 2's viscous law),
+// water gamma = 0.073 N/m, theta = 0.
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -38,9 +38,9 @@ Material grain_material()
 {
   Material m;
   m.density              = rho_s;
-  m.normal_stiffness     = 700.0;
+  m.normal_stiffness     = 400.0;
   m.damping_ratio        = law::damping_ratio_from_restitution(0.5);
-  m.friction             = 0.5;
+  m.friction             = 0.3;
   m.tangential_law       = TangentialLaw::cundall_strack;
   m.tangential_stiffness = 2.0 / 7.0 * m.normal_stiffness;
   m.surface_tension      = 0.073;
@@ -87,7 +87,7 @@ io::Json periodic_case(const Case &c, std::size_t n_grains, double inertial, dou
   cell.material = grain_material();
   Program prog;
   prog.progress = false;
-  prog.time_step_factor = 0.2;
+  prog.time_step_factor = 0.3;
   Stage prep;
   prep.kind = StageKind::prepare;
   prep.prepare.n_grains    = n_grains;
@@ -110,7 +110,7 @@ io::Json periodic_case(const Case &c, std::size_t n_grains, double inertial, dou
       wet.water_content = c.w;
       wet.control       = hold;
       wet.relax.ufr_tolerance = 0.02;
-      wet.relax.max_steps     = 40000;
+      wet.relax.max_steps     = 10000;
       prog.stages.push_back(wet);
     }
   ProgramRunner runner(cell, prog);
@@ -196,20 +196,21 @@ int main(int argc, char **argv)
   // one with the same grains and the same box shape (1500 grains, 23.4 x 23.4 mm).
   ShearTestSpec base;
   base.material      = grain_material();
-  base.wall_friction = 0.5;
+  base.wall_friction = 0.3;
   base.sizes.d_min   = 0.8e-3;
   base.sizes.d_max   = 2.5e-3;
   base.n_grains      = quick ? 1500 : 7307;
   base.length = base.width = quick ? 0.0234 : 0.04;
   base.preparation_friction = 0.3;
   base.preparation_stress   = 100.0;
-  base.travel        = quick ? 0.0025 : 0.004;
+  base.travel        = quick ? 0.0025 : 0.003;
   base.residual_from = 0.5;
   base.zone_half_thickness = 0.004; // ~5 <D> each side: the band of Fig. 4-type boxes
-  base.time_step_factor = 0.2;
-  const double inertial = 2e-3;
+  base.time_step_factor = 0.3;
+  base.max_relax_steps  = 10000;
+  const double inertial = 3e-3;
   const std::vector<double> stresses = {200.0, 300.0, 400.0};
-  const std::vector<double> waters   = {0.0, 0.001, 0.005, 0.01, 0.025};
+  const std::vector<double> waters   = {0.0, 0.0001, 0.001, 0.01, 0.025};
 
   // 1. One deposited sample for all 15 runs (the paper wets one sample at several w).
   const auto t_prep = std::chrono::steady_clock::now();
@@ -253,6 +254,7 @@ int main(int argc, char **argv)
             j.set("w", cases[k].w);
             j.set("sigma_target_Pa", cases[k].sigma);
             j.set("sigma_n_Pa", r.normal_stress);
+            j.set("sigma_n_on_plane_Pa", r.normal_stress_on_plane);
             j.set("plate_stress_Pa", r.plate_stress);
             j.set("tau_Pa", r.residual_shear_stress);
             j.set("tau_std_Pa", r.residual_shear_stress_std);
@@ -299,7 +301,7 @@ int main(int argc, char **argv)
 
   // 3. The same 15 runs in the periodic cell (no walls, no gravity).
   double periodic_s = 0.0;
-  const std::size_t n_periodic = quick ? 500 : 2000;
+  const std::size_t n_periodic = quick ? 500 : 1000;
   if (periodic)
     {
       const auto t_per = std::chrono::steady_clock::now();
@@ -310,7 +312,7 @@ int main(int argc, char **argv)
             io::Json j;
             try
               {
-                j = periodic_case(cases[k], n_periodic, inertial, quick ? 0.3 : 0.4, 0.5, 11);
+                j = periodic_case(cases[k], n_periodic, inertial, 0.3, 0.5, 11);
               }
             catch (const std::exception &e)
               {

@@ -44,7 +44,7 @@ void declare_box(ParameterHandler &prm)
           "times the largest diameter plus the bridge range.");
   declare(prm, "nominal solid fraction", "0.6", Double(0.3, 0.74),
           "Sets the nominal box height H = V_solid / (phi L W) reported with the results [-].");
-  declare(prm, "wall friction", "0.5", Double(0.0), "Coulomb coefficient of grain-wall contacts [-].");
+  declare(prm, "wall friction", "0.3", Double(0.0), "Coulomb coefficient of grain-wall contacts [-].");
   declare(prm, "wall bridges", "false", Bool(),
           "Capillary bridges between grains and walls (Soulie law with R1 = R2 = the grain radius).");
   declare(prm, "preparation friction", "0.3", Double(0.0),
@@ -55,8 +55,8 @@ void declare_box(ParameterHandler &prm)
   declare(prm, "normal stress", "300", Double(1e-300),
           "sigma_n on the shear plane, compression positive: (plate dead weight + weight of the "
           "grains above the plane) / S [Pa]. Must exceed the grains' own contribution.");
-  declare(prm, "shear velocity", "0.008", Double(1e-300), "Velocity of the upper half [m/s].");
-  declare(prm, "travel", "0.004", Double(1e-300), "Horizontal displacement at the end of the test [m].");
+  declare(prm, "shear velocity", "0.0049", Double(1e-300), "Velocity of the upper half [m/s].");
+  declare(prm, "travel", "0.003", Double(1e-300), "Horizontal displacement at the end of the test [m].");
   declare(prm, "residual window start", "0.5", Double(0.0, 0.99),
           "The residual shear stress is the mean of tau over displacements from this fraction of "
           "the travel to its end [-].");
@@ -65,12 +65,12 @@ void declare_box(ParameterHandler &prm)
   declare(prm, "sample file", "", FileName(),
           "Start from a sample saved by 'save sample' (skips the deposition).");
   declare(prm, "save sample", "", FileName(), "Save the prepared (dry, deposited) sample here.");
-  declare(prm, "time step factor", "0.2", Double(1e-6, 0.5), "dt = factor sqrt(m_min/k_n) [-].");
+  declare(prm, "time step factor", "0.3", Double(1e-6, 0.5), "dt = factor sqrt(m_min/k_n) [-].");
   declare(prm, "verlet skin", "0.15", Double(0.01, 2.0), "Verlet skin / <D> [-] (speed only).");
   declare(prm, "relax tolerance", "0.02", Double(0.0),
           "Before shearing, relax (after loading and after wetting) until the unbalanced force "
           "ratio is below this [-].");
-  declare(prm, "maximum relax steps", "40000", Integer(1), "Per relaxation [steps].");
+  declare(prm, "maximum relax steps", "10000", Integer(1), "Per relaxation [steps].");
   prm.leave_subsection();
 }
 
@@ -140,6 +140,7 @@ int run(ParameterHandler &prm, const RunContext &)
   res.set("water_content", s.water_content);
   res.set("normal_stress_target_Pa", s.normal_stress);
   res.set("normal_stress_Pa", r.normal_stress);
+  res.set("normal_stress_on_plane_Pa", r.normal_stress_on_plane);
   res.set("plate_stress_Pa", r.plate_stress);
   res.set("residual_shear_stress_Pa", r.residual_shear_stress);
   res.set("residual_shear_stress_std_Pa", r.residual_shear_stress_std);

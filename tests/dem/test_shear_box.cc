@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "dem/shear_box.h"
@@ -87,19 +88,22 @@ TEST(ShearBoxWall, WallBridgeGivesSoulieForceWithMirrorRadius)
 TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
 {
   ShearTestSpec base;
-  base.n_grains = 400;
-  base.length = base.width = 0.014;
+  base.n_grains = 600;
+  base.length = base.width = 0.016; // H = V_s / (0.6 L W) = 11.6 mm, 7 <D>
   base.sizes.d_min = 0.8e-3;
   base.sizes.d_max = 2.5e-3;
-  base.material.normal_stiffness = 700.0;
-  base.material.friction = 0.5;
+  // The campaign's grain parameters (benchmarks/seed_table1/README.md).
+  base.material.normal_stiffness = 400.0;
+  base.material.friction = 0.3;
   base.material.tangential_law = TangentialLaw::cundall_strack;
-  base.material.tangential_stiffness = 2.0 / 7.0 * 700.0;
+  base.material.tangential_stiffness = 2.0 / 7.0 * 400.0;
   base.material.damping_ratio = law::damping_ratio_from_restitution(0.5);
-  base.wall_friction = 0.5;
+  base.wall_friction = 0.3;
+  base.time_step_factor = 0.3;
+  base.max_relax_steps = 10000;
   base.preparation_friction = 0.3;
-  base.shear_velocity = 0.01;
   base.travel = 0.0025;
+  base.shear_velocity = 0.006; // I ~ 4e-3 over the 6 mm zone: a regression, not a figure
   base.zone_half_thickness = 0.003;
   base.sample_out = ::testing::TempDir() + "/box_sample.txt";
   ShearTestSpec prep = base;
@@ -130,17 +134,43 @@ TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
       tan_phi[k] = (tau[1] - tau[0]) / (stresses[1] - stresses[0]);
       c[k]       = tau[0] - tan_phi[k] * stresses[0];
     }
-  std::printf("dry: c = %.1f Pa tan phi = %.3f; wet: c = %.1f Pa tan phi = %.3f; scatter %.1f Pa\n",
+  std::printf("dry: c = %.1f Pa tan phi = %.3f; wet: c = %.1f Pa tan phi = %.3f; row scatter %.1f Pa\n",
               c[0], tan_phi[0], c[1], tan_phi[1], spread);
-  // Dry cohesion is zero up to the scatter of the residual stress (a two-point fit amplifies
-  // each tau's error by up to sigma_max/(sigma_max - sigma_min) = 2, hence 3 x spread).
-  EXPECT_LT(std::abs(c[0]), 3.0 * spread + 15.0);
-  // Wet cohesion clearly positive: the eq. 5 estimate at this size is ~100 Pa.
-  EXPECT_GT(c[1], std::abs(c[0]) + 20.0);
-  // Frictional spheres between frames: tan phi between 0.2 and 0.9 whatever the size.
+  // The paper's eq. 5 puts the wet cohesion of these grains at ~70 Pa (z ~ 4.4, phi ~ 0.6,
+  // tan phi ~ 0.55): require it clearly above zero, and the dry cohesion (zero in theory) below
+  // half of it. The bound is set by the scatter of a 600-grain box: row means vary by +-20-70 Pa
+  // and a two-point fit doubles that in c; a dry c above c_wet / 2 would mean the measurement
+  // cannot tell wet from dry, which is what this test guards.
+  EXPECT_GT(c[1], 30.0);
+  EXPECT_LT(std::abs(c[0]), 0.5 * c[1]);
+  // Frictional spheres (mu = 0.3) between frames: the residual friction of sphere packings is
+  // 0.3-0.45 in periodic shear, and the frames add 0.1-0.2; outside [0.3, 0.8] something is
+  // wrong with the forces or the stress measure, whatever the size.
   for (double t : tan_phi)
     {
-      EXPECT_GT(t, 0.2);
-      EXPECT_LT(t, 0.9);
+      EXPECT_GT(t, 0.3);
+      EXPECT_LT(t, 0.8);
     }
+}
+
+// Bad input names the parameter, its value and what is allowed (InputError: exit code 2).
+TEST(ShearBoxInput, RejectsBadParameters)
+{
+  ShearTestSpec s;
+  s.normal_stress = -5.0;
+  try
+    {
+      run_shear_test(s);
+      FAIL() << "a negative normal stress was accepted";
+    }
+  catch (const InputError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("normal stress = -5"), std::string::npos) << e.what();
+    }
+  ShearBox b;
+  b.grains.add(Vec3(0.01, 0.01, 0.01), 1e-3, 2600.0);
+  EXPECT_THROW(b.set_time_step_factor(0.7), InputError);
+  b.width = 0.004; // below 3 cut-offs
+  b.set_time_step_factor(0.1);
+  EXPECT_THROW(b.initialize(), InputError);
 }

@@ -195,6 +195,15 @@ public:
   void unpack_cell_state(const typename dealii::Triangulation<dim>::active_cell_iterator &cell,
                          const std::vector<char> &buffer, std::size_t &position);
 
+  /// Checkpoint of the committed state: pseudo-time, displacement, the state of every material
+  /// point (through MaterialPoint::pack) and the activation offsets, one file per rank
+  /// (`stem.RANK.checkpoint`, written atomically). Collective.
+  void save_checkpoint(const std::string &stem) const;
+  /// Restores a checkpoint written by save_checkpoint() with the same problem, mesh and number of
+  /// ranks (the p4est partition is then the same); sets up the problem if needed. Collective.
+  /// Throws std::runtime_error if the files are missing or do not match.
+  void load_checkpoint(const std::string &stem);
+
   double                                                 time() const { return time_; }
   dealii::types::global_dof_index                        n_dofs() const;
   /// ||r|| of every Newton iteration of every converged step (first entry after the first solve).

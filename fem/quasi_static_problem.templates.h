@@ -19,8 +19,10 @@
 #include <deal.II/numerics/vector_tools.h>
 
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <sstream>
 
 #include "fem/atomic_file.h"
@@ -736,5 +738,111 @@ void QuasiStaticProblem<dim>::unpack_cell_state(const typename dealii::Triangula
       d->trial_strain = d->committed_strain;
       d->material->unpack(buffer, position);
     }
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::save_checkpoint(const std::string &stem) const
+{
+  const unsigned int me = dealii::Utilities::MPI::this_mpi_process(communicator_);
+  std::vector<char>  b;
+  const std::uint64_t magic = 0x4d454e4953435553ULL; // "MENISCUS"
+  pack_value(b, magic);
+  pack_value(b, dealii::Utilities::MPI::n_mpi_processes(communicator_));
+  pack_value(b, std::uint64_t(dof_handler_.n_dofs()));
+  pack_value(b, time_);
+  pack_value(b, std::uint64_t(owned_dofs_.n_elements()));
+  for (const auto i : owned_dofs_)
+    pack_value(b, committed_owned_(i));
+  pack_value(b, std::uint64_t(activation_offsets_.size()));
+  for (const auto &[dof, v] : activation_offsets_)
+    {
+      pack_value(b, std::uint64_t(dof));
+      pack_value(b, v);
+    }
+  std::vector<char> cell_state;
+  for (const auto &cell : triangulation_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      {
+        const std::string id = cell->id().to_string();
+        pack_value(b, std::uint64_t(id.size()));
+        b.insert(b.end(), id.begin(), id.end());
+        cell_state.clear();
+        pack_cell_state(cell, cell_state);
+        pack_value(b, std::uint64_t(cell_state.size()));
+        b.insert(b.end(), cell_state.begin(), cell_state.end());
+      }
+  write_file_atomically(stem + "." + std::to_string(me) + ".checkpoint", std::string(b.begin(), b.end()));
+  MPI_Barrier(communicator_);
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::load_checkpoint(const std::string &stem)
+{
+  if (!is_setup_)
+    setup();
+  const unsigned int me   = dealii::Utilities::MPI::this_mpi_process(communicator_);
+  const std::string  file = stem + "." + std::to_string(me) + ".checkpoint";
+  std::ifstream      in(file, std::ios::binary);
+  if (!in)
+    throw std::runtime_error("checkpoint file " + file + " cannot be opened");
+  const std::vector<char> b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t             pos = 0;
+  std::uint64_t           magic = 0, n_dofs = 0, n_owned = 0, n_offsets = 0;
+  unsigned int            n_ranks = 0;
+  unpack_value(b, pos, magic);
+  unpack_value(b, pos, n_ranks);
+  unpack_value(b, pos, n_dofs);
+  if (magic != 0x4d454e4953435553ULL || n_ranks != dealii::Utilities::MPI::n_mpi_processes(communicator_) ||
+      n_dofs != dof_handler_.n_dofs())
+    throw std::runtime_error("checkpoint " + file + " was written by another problem, mesh or number of ranks");
+  unpack_value(b, pos, time_);
+  unpack_value(b, pos, n_owned);
+  if (n_owned != owned_dofs_.n_elements())
+    throw std::runtime_error("checkpoint " + file + ": different partition");
+  for (const auto i : owned_dofs_)
+    {
+      double v;
+      unpack_value(b, pos, v);
+      committed_owned_(i) = v;
+    }
+  committed_owned_.compress(dealii::VectorOperation::insert);
+  unpack_value(b, pos, n_offsets);
+  activation_offsets_.clear();
+  for (std::uint64_t k = 0; k < n_offsets; ++k)
+    {
+      std::uint64_t dof;
+      double        v;
+      unpack_value(b, pos, dof);
+      unpack_value(b, pos, v);
+      activation_offsets_[dof] = v;
+    }
+  std::map<std::string, typename dealii::Triangulation<dim>::active_cell_iterator> cells;
+  for (const auto &cell : triangulation_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      cells[cell->id().to_string()] = cell;
+  std::size_t restored = 0;
+  while (pos < b.size())
+    {
+      std::uint64_t length, size;
+      unpack_value(b, pos, length);
+      if (pos + length > b.size())
+        throw std::runtime_error("checkpoint " + file + " is truncated");
+      const std::string id(b.begin() + pos, b.begin() + pos + length);
+      pos += length;
+      unpack_value(b, pos, size);
+      const auto it = cells.find(id);
+      if (it == cells.end())
+        throw std::runtime_error("checkpoint " + file + ": cell " + id + " is not owned here");
+      const std::size_t end = pos + size;
+      unpack_cell_state(it->second, b, pos);
+      if (pos != end)
+        throw std::runtime_error("checkpoint " + file + ": cell " + id + " state has the wrong size");
+      ++restored;
+    }
+  if (restored != cells.size())
+    throw std::runtime_error("checkpoint " + file + ": " + std::to_string(restored) + " of " +
+                             std::to_string(cells.size()) + " cells restored");
+  solution_owned_ = committed_owned_;
+  solution_       = solution_owned_;
 }
 } // namespace meniscus::fem

@@ -1,6 +1,8 @@
 // Elastoplastic boundary problems against closed-form limit loads, and the quadratic convergence
 // of Newton with the consistent tangent.
 #include <cmath>
+#include <cstdio>
+#include <unistd.h>
 #include <iostream>
 
 #include "fem/boundary_problems.h"
@@ -161,4 +163,41 @@ TEST(Newton, ConsistentTangentConvergesQuadraticallyOnTheSameStep)
   // Quadratic: the order estimate -> 2 over the last iterations before the round-off floor. A
   // tangent that misses a term converges linearly (~1, as the modified Newton above).
   EXPECT_GT(order, 1.7);
+}
+
+TEST(Checkpoint, RestartContinuesExactly)
+{
+  // Elastoplastic footing with gravity (activation offsets matter): run to t = 1.5, checkpoint,
+  // restore into a fresh problem, finish; compare with the uninterrupted run. Same operations in
+  // the same order, so the answers agree to round-off (1e-12 relative leaves room for nothing
+  // else; a state not restored gives O(1e-2) differences).
+  FootingParameters f = prandtl_footing();
+  f.refinements = 0, f.density = 1800, f.final_settlement = 0.02;
+  DruckerPragerParameters p = tresca(1e4);
+  p.friction_angle = p.dilatancy_angle = 20 * M_PI / 180;
+  LoadStepping s;
+  s.initial_step = s.maximum_step = 0.25, s.growth_factor = 1;
+  const std::string stem = "fem_checkpoint_test_" + std::to_string(::getpid());
+  auto make = [&](double end) {
+    auto bvp     = strip_footing(f, drucker_prager(p));
+    bvp.end_time = end;
+    return bvp;
+  };
+  QuasiStaticProblem<2> straight(MPI_COMM_WORLD, make(2.0), 2, {}, s, {}, quiet());
+  ASSERT_TRUE(straight.run().completed);
+  {
+    QuasiStaticProblem<2> first(MPI_COMM_WORLD, make(1.5), 2, {}, s, {}, quiet());
+    ASSERT_TRUE(first.run().completed);
+    first.save_checkpoint(stem);
+  }
+  QuasiStaticProblem<2> second(MPI_COMM_WORLD, make(2.0), 2, {}, s, {}, quiet());
+  second.load_checkpoint(stem);
+  EXPECT_EQ(second.time(), 1.5);
+  ASSERT_TRUE(second.run().completed);
+  std::remove((stem + ".0.checkpoint").c_str());
+  const double a = footing_history_row(straight, f, 2)[2], b = footing_history_row(second, f, 2)[2];
+  std::cout << "footing pressure straight " << a << " Pa, restarted " << b << " Pa\n";
+  EXPECT_GT(a, 1e4);
+  EXPECT_NEAR(b / a, 1.0, 1e-12);
+  EXPECT_NEAR(second.displacement_l2_norm() / straight.displacement_l2_norm(), 1.0, 1e-12);
 }

@@ -1,5 +1,7 @@
 #include "coupling/dem_material_point.h"
 
+#include <algorithm>
+
 #include "dem/packing.h"
 
 namespace meniscus::coupling
@@ -64,6 +66,26 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
         }
       trial_response_.tangent = C;
     }
+  if (settings_->tangent == TangentKind::scaled_network && !trial_response_.fallback)
+    {
+      const dem::Mat3 de = 0.5 * (h + h.transpose());
+      Eigen::Matrix<double, 6, 1> e, ds;
+      for (int p = 0; p < 6; ++p)
+        {
+          e[p]  = de(dem::voigt_i[p], dem::voigt_j[p]);
+          ds[p] = trial_response_.stress(dem::voigt_i[p], dem::voigt_j[p]) -
+                  committed_response_.stress(dem::voigt_i[p], dem::voigt_j[p]);
+        }
+      // energy products with shear counted twice (tensor double contraction)
+      const Eigen::Matrix<double, 6, 1> w = (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 2, 2, 2).finished();
+      const double predicted = e.cwiseProduct(w).dot(trial_response_.tangent * e);
+      const double measured  = e.cwiseProduct(w).dot(ds);
+      trial_alpha_ = committed_alpha_;
+      // Below ~1e-7 strain the measured change is DEM noise: keep the committed ratio.
+      if (e.norm() > 1e-7 && predicted > 0.0)
+        trial_alpha_ = std::clamp(measured / predicted, 0.02, 1.0);
+      trial_response_.tangent *= trial_alpha_;
+    }
   trial_ok_   = true;
   trial_wall_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return {to_symmetric_tensor(trial_response_.stress), to_symmetric_tensor(trial_response_.tangent)};
@@ -76,6 +98,7 @@ void DemMaterialPoint::commit()
   committed_          = std::move(trial_);
   committed_response_ = trial_response_;
   committed_wall_     = trial_wall_;
+  committed_alpha_    = trial_alpha_;
   trial_ok_           = false;
 }
 

@@ -17,8 +17,9 @@ namespace meniscus::coupling
 /// Which operator update() returns as the tangent.
 enum class TangentKind
 {
-  network,      ///< contact-network stiffness (normal and tangential springs, bridge softening)
-  perturbation  ///< finite differences of extra cell runs (6 in 3D; costly, for checks)
+  network,        ///< contact-network stiffness (normal and tangential springs, bridge softening)
+  scaled_network, ///< network stiffness times the measured secant ratio along the increment
+  perturbation    ///< finite differences of extra cell runs (6 in 3D; costly, for checks)
 };
 
 struct DemPointSettings
@@ -54,6 +55,10 @@ private:
   dem::PeriodicCell         committed_, trial_;
   dem::HomogenizedResponse  committed_response_, trial_response_;
   bool                      trial_ok_ = false;
+  /// Secant ratio alpha = (d sigma : d eps) / (d eps : C : d eps) of the last update: the
+  /// network stiffness C is the affine, unrelaxed response; relaxation and sliding make the
+  /// packing softer, by a factor that this ratio measures along the actual increment.
+  double                    committed_alpha_ = 1.0, trial_alpha_ = 1.0;
   double                    committed_wall_ = 0.0, trial_wall_ = 0.0;
 };
 

@@ -4,6 +4,7 @@ add_library(dem STATIC
   cell.cc
   cell_io.cc
   control.cc
+  homogenization.cc
   io.cc
   packing.cc
   program.cc

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "coupling/app/command.h"
+#include "coupling/app/dem_cells.h"
 #include "coupling/app/output.h"
 #include "dem/types.h"
 #include "fem/boundary_problems.h"
@@ -171,12 +172,14 @@ struct MaterialParameters
   fem::DruckerPragerParameters dp;
   std::vector<double>          weak_center;
   double                       weak_radius = 0, weak_factor = 1;
+  std::shared_ptr<DemCells>    dem_cells; ///< material = dem: packing library and cell settings
 
   static void declare(ParameterHandler &prm)
   {
     prm.enter_subsection("Material");
-    app::declare(prm, "material", "drucker-prager", Selection("linear-elastic|drucker-prager"),
-                 "Constitutive law at every quadrature point.");
+    app::declare(prm, "material", "drucker-prager", Selection("linear-elastic|drucker-prager|dem"),
+                 "Constitutive law at every quadrature point; dem: a periodic DEM cell per point, "
+                 "set up in subsection 'DEM cells'.");
     app::declare(prm, "density", "2000", Double(0.0), "Mass density rho [kg/m^3] (body force rho g).");
     app::declare(prm, "Young's modulus", "2e7", Double(1.0), "E [Pa].");
     app::declare(prm, "Poisson's ratio", "0.3", Double(-0.999, 0.499), "nu [-].");
@@ -197,6 +200,7 @@ struct MaterialParameters
     app::declare(prm, "weak zone cohesion factor", "0.5", Double(0.0, 1.0),
                  "Cohesion multiplier inside the weak zone [-] (triggers a shear band).");
     prm.leave_subsection();
+    declare_dem_cells(prm);
   }
   void parse(ParameterHandler &prm)
   {
@@ -217,6 +221,8 @@ struct MaterialParameters
     weak_radius = prm.get_double("weak zone radius");
     weak_factor = prm.get_double("weak zone cohesion factor");
     prm.leave_subsection();
+    if (name == "dem")
+      dem_cells = parse_dem_cells(prm);
     if (dp.dilatancy_angle > dp.friction_angle)
       throw dem::InputError("subsection 'Material': dilatancy angle = " + prm_value(dp.dilatancy_angle / degree) +
                             " deg exceeds friction angle = " + prm_value(dp.friction_angle / degree) +
@@ -239,6 +245,8 @@ struct MaterialParameters
 template <int dim>
 fem::MaterialFactory<dim> material_factory(const MaterialParameters &m)
 {
+  if (m.name == "dem")
+    return dem_material_factory<dim>(m.dem_cells);
   if (m.name == "linear-elastic")
     {
       const double E = m.dp.youngs_modulus, nu = m.dp.poissons_ratio;
@@ -396,6 +404,20 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
   else
     bvp = fem::compression_test<3>(compression, factory), header = fem::compression_history_header();
 
+  if (material.name == "dem" && problem_prm.type != "footing" && problem_prm.type != "vertical-cut")
+    {
+      // DEM cells are prepared at their confining pressure, so the specimen is in equilibrium
+      // under the full lateral pressure from the start: apply it at once, and use the whole
+      // pseudo-time for the axial compression (no confinement phase to ramp).
+      const double pc = compression.confining_pressure, strain = compression.final_axial_strain,
+                   height = compression.height, end = bvp.end_time;
+      for (auto &tc : bvp.tractions)
+        tc.traction = [pc](const dealii::Point<dim> &, const dealii::Tensor<1, dim> &n, double) { return -pc * n; };
+      for (auto &dc : bvp.displacements)
+        if (dc.boundary == fem::boundary::top && dc.component == dim - 1)
+          dc.value = [=](const dealii::Point<dim> &, double t) { return -strain * height * t / end; };
+    }
+
   fem::OutputSettings output = solver.output;
   output.directory           = output.write_vtu ? dir : std::string();
   fem::QuasiStaticProblem<dim> problem(MPI_COMM_WORLD, bvp, {problem_prm.fe_degree, problem_prm.quadrature_points},
@@ -419,6 +441,8 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       }
     else
       row = fem::compression_history_row<3>(problem, compression, t), peak = std::max(peak, row[5]);
+    if (material.name == "dem" && problem_prm.type != "footing" && problem_prm.type != "vertical-cut")
+      row[1] = compression.final_axial_strain * t / bvp.end_time; // axial loading over all of t (see above)
     history += csv_line(row);
     if (root)
       io::write_file_atomically(dir + "/history.csv", history);

@@ -1,3 +1,7 @@
 # Coupling tests: the DEM material point behind the finite-element contract.
 meniscus_add_gtest(coupling_dem_point LABELS unit SOURCES test_dem_material_point.cc LIBS coupling)
 deal_ii_setup_target(coupling_dem_point)
+add_test(NAME coupled_biaxial_tiny
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_biaxial.sh $<TARGET_FILE:meniscus>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
+set_tests_properties(coupled_biaxial_tiny PROPERTIES LABELS "regression")

@@ -1,0 +1,172 @@
+#include "coupling/app/dem_cells.h"
+
+#include <deal.II/base/function_parser.h>
+
+#include <cmath>
+
+#include "coupling/app/dem_parameters.h"
+#include "coupling/app/output.h"
+
+namespace meniscus::app
+{
+using dealii::ParameterHandler;
+using dealii::Patterns::Anything;
+using dealii::Patterns::Double;
+using dealii::Patterns::Integer;
+using dealii::Patterns::Selection;
+
+void declare_dem_cells(ParameterHandler &prm)
+{
+  prm.enter_subsection("DEM cells");
+  declare(prm, "number of packings", "1", Integer(1, 1000),
+          "Size of the packing library; each Gauss point takes packing hash(x) mod this, with "
+          "seeds 'seed', 'seed'+1, ... of the Packing subsection.");
+  declare(prm, "water content", "0", Anything(),
+          "Water content w = m_w/m_s [-] as a function of x, y (and z) [m], e.g. 0.01 or "
+          "0.01*(y > 0.05). 0 keeps the cell dry (no capillary code runs).");
+  declare(prm, "inertial number", "1e-3", Double(1e-8, 1.0),
+          "Inertial number of the imposed cell deformation [-]: sets the strain per DEM step.");
+  declare(prm, "maximum strain per step", "1e-5", Double(1e-12, 1e-2),
+          "Upper bound of the cell strain increment per DEM step [-].");
+  declare(prm, "minimum steps per update", "20", Integer(1), "DEM steps of an update at least [-].");
+  declare(prm, "relax unbalanced force tolerance", "0.02", Double(0.0),
+          "Relaxation after each increment stops when the unbalanced force ratio is below this [-] ...");
+  declare(prm, "relax stress tolerance", "0.01", Double(0.0),
+          "... and the stress changes by less than this times max(|p|, 1 Pa) over a window [-].");
+  declare(prm, "relax window", "100", Integer(1), "DEM steps between two relaxation checks.");
+  declare(prm, "maximum relax steps", "2000", Integer(0),
+          "Relaxation gives up after this many DEM steps (0: no relaxation).");
+  declare(prm, "tangent", "scaled-network", Selection("network|scaled-network|perturbation"),
+          "network: contact-network stiffness (springs, bridges' df/dgap, sliding contacts "
+          "without tangential stiffness), the affine unrelaxed response; scaled-network: the "
+          "same times the secant ratio measured along the increment (clamped to [0.02, 1]), "
+          "which follows relaxation and sliding; perturbation: finite differences of 6 extra "
+          "cell runs.");
+  declare(prm, "minimum coordination", "1", Double(0.0),
+          "Below this many contacts per grain the cell has lost its network: the fallback tangent "
+          "is used and the point is flagged (field fallback_tangent) [-].");
+  declare(prm, "fallback modulus", "1e4", Double(1e-300),
+          "Young's modulus of the isotropic fallback tangent [Pa] (Poisson's ratio 0.2).");
+  declare_dem_material(prm);
+  declare_dem_numerics(prm);
+  declare_packing(prm);
+  prm.leave_subsection();
+}
+
+std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
+{
+  auto cells = std::make_shared<DemCells>();
+  auto settings = std::make_shared<coupling::DemPointSettings>();
+  prm.enter_subsection("DEM cells");
+  const int n_packings = prm.get_integer("number of packings");
+  cells->water_expression = prm.get("water content");
+  auto &h = settings->homogenization;
+  h.inertial_number     = prm.get_double("inertial number");
+  h.max_strain_per_step = prm.get_double("maximum strain per step");
+  h.min_steps           = prm.get_integer("minimum steps per update");
+  h.relax.ufr_tolerance    = prm.get_double("relax unbalanced force tolerance");
+  h.relax.stress_tolerance = prm.get_double("relax stress tolerance");
+  h.relax.window           = prm.get_integer("relax window");
+  h.relax.max_steps        = prm.get_integer("maximum relax steps");
+  h.min_coordination       = prm.get_double("minimum coordination");
+  h.fallback_modulus       = prm.get_double("fallback modulus");
+  const std::string tangent = prm.get("tangent");
+  settings->tangent = tangent == "network"          ? coupling::TangentKind::network
+                    : tangent == "scaled-network"   ? coupling::TangentKind::scaled_network
+                                                    : coupling::TangentKind::perturbation;
+  dem::PeriodicCell prototype;
+  prototype.material = parse_dem_material(prm);
+  dem::Program program;
+  parse_dem_numerics(prm, prototype, program);
+  program.progress = false;
+  const dem::Stage prepare = parse_packing(prm);
+  prm.leave_subsection();
+  {
+    // Validate the expression now: a typo must be refused before any cell is prepared.
+    dealii::FunctionParser<3> f(1);
+    try
+      {
+        f.initialize("x,y,z", cells->water_expression, {});
+        (void)f.value(dealii::Point<3>());
+      }
+    catch (...)
+      {
+        throw dem::InputError("subsection 'DEM cells': water content = '" + cells->water_expression +
+                              "' is not a function of x, y, z that can be evaluated");
+      }
+  }
+  cells->preparation_pressure = prepare.prepare.target_pressure;
+  for (int k = 0; k < n_packings; ++k)
+    {
+      dem::PeriodicCell c = prototype;
+      dem::Program p = program;
+      dem::Stage s = prepare;
+      s.prepare.seed += k;
+      p.stages = {s};
+      dem::ProgramRunner(c, p).run();
+      c.L.setZero();
+      c.compute_stiffness = false; // strain-driven from now on: no servo
+      cells->library.push_back(std::move(c));
+    }
+  dem::Stage &wet = cells->wet_stage;
+  wet.kind  = dem::StageKind::water;
+  wet.relax = prepare.relax;
+  wet.local_damping = prepare.local_damping;
+  for (int a = 0; a < 3; ++a)
+    {
+      wet.control.stress_driven[a] = true;
+      wet.control.target_stress[a] = -cells->preparation_pressure;
+    }
+  cells->settings = settings;
+  return cells;
+}
+
+template <int dim>
+std::function<std::unique_ptr<fem::MaterialPoint>(const dealii::Point<dim> &)>
+dem_material_factory(std::shared_ptr<DemCells> cells)
+{
+  auto water = std::make_shared<dealii::FunctionParser<3>>(1);
+  water->initialize("x,y,z", cells->water_expression, {});
+  return [cells, water](const dealii::Point<dim> &x) -> std::unique_ptr<fem::MaterialPoint> {
+    dealii::Point<3> x3;
+    for (unsigned int d = 0; d < dim; ++d)
+      x3[d] = x[d];
+    // Position hash on a 1 um grid: reproducible on any number of ranks.
+    std::uint64_t key = 1469598103934665603ull;
+    for (unsigned int d = 0; d < dim; ++d)
+      {
+        key ^= static_cast<std::uint64_t>(std::llround(x[d] * 1e6));
+        key *= 1099511628211ull;
+      }
+    const std::size_t index = key % cells->library.size();
+    const double w = water->value(x3);
+    if (!(w >= 0.0 && w <= 1.0))
+      throw dem::InputError("subsection 'DEM cells': water content evaluates to " + std::to_string(w) +
+                            " at a Gauss point; allowed: 0 <= w <= 1");
+    if (w == 0.0)
+      return std::make_unique<coupling::DemMaterialPoint>(cells->settings, cells->library[index]);
+    // Cells are created serially on each rank, so a plain cache is enough.
+    auto it = cells->wetted.find({index, w});
+    if (it == cells->wetted.end())
+      {
+        dem::PeriodicCell c = cells->library[index];
+        c.compute_stiffness = true;
+        dem::Program p;
+        p.progress = false;
+        dem::Stage s = cells->wet_stage;
+        s.water_content = w;
+        p.stages = {s};
+        dem::ProgramRunner(c, p).run();
+        c.L.setZero();
+        c.compute_stiffness = false;
+        it = cells->wetted.emplace(std::make_pair(index, w), std::move(c)).first;
+      }
+    return std::make_unique<coupling::DemMaterialPoint>(cells->settings, it->second);
+  };
+}
+
+template std::function<std::unique_ptr<fem::MaterialPoint>(const dealii::Point<2> &)>
+dem_material_factory<2>(std::shared_ptr<DemCells>);
+template std::function<std::unique_ptr<fem::MaterialPoint>(const dealii::Point<3> &)>
+dem_material_factory<3>(std::shared_ptr<DemCells>);
+} // namespace meniscus::app

@@ -1,0 +1,41 @@
+// The `DEM cells` subsection of `meniscus bvp`: the packing library every Gauss point draws its
+// periodic cell from, the grains' material, the water-content field and the homogenisation
+// settings. Turned into a material factory for the finite-element problem.
+#pragma once
+
+#include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/point.h>
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "coupling/dem_material_point.h"
+#include "dem/program.h"
+
+namespace meniscus::app
+{
+struct DemCells
+{
+  std::vector<dem::PeriodicCell> library;     ///< prepared packings (dry)
+  std::shared_ptr<coupling::DemPointSettings> settings;
+  std::string water_expression = "0";         ///< w(x, y, z) [-]
+  double      preparation_pressure = 0.0;     ///< [Pa], compression positive
+  dem::Stage  wet_stage;                      ///< how a cell is wetted at creation
+  std::map<std::pair<std::size_t, double>, dem::PeriodicCell> wetted; ///< cache
+};
+
+void declare_dem_cells(dealii::ParameterHandler &prm);
+/// Reads the subsection and prepares the packing library (every rank prepares the same,
+/// deterministic packings, so no communication is needed). Throws dem::InputError.
+std::shared_ptr<DemCells> parse_dem_cells(dealii::ParameterHandler &prm);
+
+/// The material factory: the packing is chosen from the Gauss point's position (a hash, so
+/// independent of the rank and of the order of creation), wetted at w(x) by the paper's global
+/// rule and relaxed at the preparation pressure, then copied into the point.
+template <int dim>
+std::function<std::unique_ptr<fem::MaterialPoint>(const dealii::Point<dim> &)>
+dem_material_factory(std::shared_ptr<DemCells> cells);
+} // namespace meniscus::app

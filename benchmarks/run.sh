@@ -2,7 +2,6 @@
 # The one entry point for every benchmark:  benchmarks/run.sh NAME [args]
 #   dem_throughput   particle-steps/s of the periodic cell, dry and wet, 1000 and 8000 grains
 #   fem_scaling      assembly and solve time per Newton iteration, 1e4 and 1e5 dofs, 1 and 2 ranks
-#   seed_table1      the seed paper's direct-shear campaign (Table 1), --quick for a short one
 #   seed_table1      the seed paper's 15-run shear-box campaign (+ periodic cell); --quick: small
 # Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
 set -euo pipefail

@@ -114,6 +114,7 @@ void DemMaterialPoint::pack(std::vector<char> &buffer) const
   const std::string s = committed_.serialize();
   fem::pack_value(buffer, static_cast<std::uint64_t>(s.size()));
   buffer.insert(buffer.end(), s.begin(), s.end());
+  fem::pack_value(buffer, committed_alpha_); // the secant ratio steers the next tangent
 }
 
 void DemMaterialPoint::unpack(const std::vector<char> &buffer, std::size_t &position)
@@ -124,6 +125,7 @@ void DemMaterialPoint::unpack(const std::vector<char> &buffer, std::size_t &posi
     throw dem::InputError("DEM material point state is truncated");
   committed_.deserialize(std::string(buffer.begin() + position, buffer.begin() + position + n), "checkpoint");
   position += n;
+  fem::unpack_value(buffer, position, committed_alpha_);
   committed_response_.stress  = 0.5 * (committed_.stress() + committed_.stress().transpose());
   committed_response_.tangent = dem::network_stiffness(committed_);
   trial_ok_ = false;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -356,6 +357,11 @@ struct SolverSection
 void declare_bvp(ParameterHandler &prm)
 {
   declare_output_directory(prm, "results/bvp");
+  app::declare(prm, "checkpoint interval", "0", Integer(0),
+               "Write a checkpoint of the whole state (displacement, every material point with "
+               "its DEM cell, contacts and bridges; history.csv) every this many converged load "
+               "steps, atomically, to <output directory>/checkpoint.*; 0: none. "
+               "'meniscus bvp FILE.prm --restart' continues from the latest complete one.");
   ProblemParameters::declare(prm);
   CompressionParameters::declare(prm);
   FootingSection::declare(prm);
@@ -376,7 +382,7 @@ std::string csv_line(const std::vector<double> &v)
 template <int dim>
 int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParameters &problem_prm,
             const MaterialParameters &material, const SolverSection &solver,
-            std::chrono::steady_clock::time_point t0)
+            std::chrono::steady_clock::time_point t0, const RunContext &context)
 {
   const bool root = dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
   CompressionParameters compression;
@@ -447,6 +453,45 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
     if (root)
       io::write_file_atomically(dir + "/history.csv", history);
   };
+  // Checkpoints: the problem's per-rank files first, then (rank 0) the history up to that
+  // time; a restart keeps only history rows at or before the restored time, so a crash between
+  // the two writes loses nothing and duplicates nothing.
+  const std::string  stem     = dir + "/checkpoint";
+  const unsigned int interval = prm.get_integer("checkpoint interval");
+  unsigned int       converged_steps = 0;
+  if (context.restart)
+    {
+      try
+        {
+          problem.load_checkpoint(stem);
+        }
+      catch (const std::runtime_error &e)
+        {
+          throw dem::InputError(std::string("bvp --restart: ") + e.what());
+        }
+      std::ifstream is(stem + ".history.csv");
+      if (!is)
+        throw dem::InputError("bvp --restart: " + stem + ".history.csv is missing");
+      std::string line, kept;
+      std::getline(is, line); // header
+      kept = line + "\n";
+      while (std::getline(is, line))
+        if (!line.empty() && std::stod(line.substr(0, line.find(','))) <= problem.time() * (1 + 1e-12))
+          kept += line + "\n";
+      history = kept;
+      if (root)
+        std::cout << "bvp: restarting from the checkpoint at t = " << problem.time() << "\n";
+    }
+  const auto user_on_step = problem.on_step;
+  problem.on_step = [&, user_on_step](double t) {
+    user_on_step(t);
+    if (interval > 0 && ++converged_steps % interval == 0)
+      {
+        problem.save_checkpoint(stem);
+        if (root)
+          io::write_file_atomically(stem + ".history.csv", history);
+      }
+  };
   bool stalled = false;
   problem.checkpoint_hook = [&](double t) {
     stalled = true;
@@ -509,8 +554,6 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
 int run(ParameterHandler &prm, const RunContext &context)
 {
   const auto t0 = std::chrono::steady_clock::now();
-  if (context.restart)
-    throw dem::InputError("bvp: --restart is not available yet (no checkpoints are written by this version)");
   std::string dir = prm.get("output directory");
   if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
     prepare_output_directory(dir);
@@ -524,8 +567,8 @@ int run(ParameterHandler &prm, const RunContext &context)
   solver.parse(prm);
   try
     {
-      return problem.type == "triaxial" ? run_dim<3>(prm, dir, problem, material, solver, t0)
-                                        : run_dim<2>(prm, dir, problem, material, solver, t0);
+      return problem.type == "triaxial" ? run_dim<3>(prm, dir, problem, material, solver, t0, context)
+                                        : run_dim<2>(prm, dir, problem, material, solver, t0, context);
     }
   catch (const std::invalid_argument &e)
     {

@@ -9,3 +9,7 @@ add_test(NAME coupled_restart
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_restart.sh $<TARGET_FILE:meniscus>
                  ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
 set_tests_properties(coupled_restart PROPERTIES LABELS "regression")
+add_test(NAME coupled_1_vs_2_ranks
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_ranks.sh $<TARGET_FILE:meniscus>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
+set_tests_properties(coupled_1_vs_2_ranks PROPERTIES LABELS "mpi")

@@ -6,6 +6,12 @@
 
 namespace meniscus::coupling
 {
+DemUpdateStats &dem_update_stats()
+{
+  static DemUpdateStats stats;
+  return stats;
+}
+
 dem::Mat3 to_eigen(const fem::Tensor<2, 3> &t)
 {
   dem::Mat3 m;
@@ -88,6 +94,8 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
     }
   trial_ok_   = true;
   trial_wall_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  dem_update_stats().wall_s.push_back(trial_wall_);
+  dem_update_stats().steps.push_back(static_cast<double>(trial_response_.steps));
   return {to_symmetric_tensor(trial_response_.stress), to_symmetric_tensor(trial_response_.tangent)};
 }
 

@@ -62,6 +62,15 @@ private:
   double                    committed_wall_ = 0.0, trial_wall_ = 0.0;
 };
 
+/// Cost record of every DEM update on this process (serial per rank): wall time [s] and DEM
+/// steps of each update() call, for the summary's cost figures.
+struct DemUpdateStats
+{
+  std::vector<double> wall_s;
+  std::vector<double> steps;
+};
+DemUpdateStats &dem_update_stats();
+
 /// Conversions between the DEM engine's Eigen types and deal.II tensors.
 dem::Mat3 to_eigen(const fem::Tensor<2, 3> &t);
 fem::SymmetricTensor<2, 3> to_symmetric_tensor(const dem::Mat3 &m);

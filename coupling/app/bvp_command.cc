@@ -5,13 +5,16 @@
 
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <filesystem>
+#include <numeric>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 
 #include "coupling/app/command.h"
 #include "coupling/app/dem_cells.h"
+#include "coupling/dem_material_point.h"
 #include "coupling/app/output.h"
 #include "dem/types.h"
 #include "fem/boundary_problems.h"
@@ -534,6 +537,44 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
     }
   else
     r.set("peak_deviator_stress_Pa", peak);
+  if (material.name == "dem")
+    {
+      // Cost figures of the DEM cells, gathered over all ranks.
+      const auto &st = coupling::dem_update_stats();
+      const auto walls = dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.wall_s);
+      const auto steps = dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.steps);
+      std::vector<double> w, n;
+      for (const auto &v : walls)
+        w.insert(w.end(), v.begin(), v.end());
+      for (const auto &v : steps)
+        n.insert(n.end(), v.begin(), v.end());
+      double dem_total = 0;
+      for (double x : w)
+        dem_total += x;
+      const double dem_max_rank = dealii::Utilities::MPI::max(
+        std::accumulate(st.wall_s.begin(), st.wall_s.end(), 0.0), MPI_COMM_WORLD);
+      io::Json c;
+      if (root && !w.empty())
+        {
+          auto median = [](std::vector<double> v) {
+            std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+            return v[v.size() / 2];
+          };
+          const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          c.set("cell_updates", static_cast<long>(w.size()));
+          c.set("cell_update_wall_s_median", median(w));
+          c.set("cell_update_wall_s_max", *std::max_element(w.begin(), w.end()));
+          c.set("dem_steps_per_update_median", median(n));
+          c.set("dem_steps_per_update_max", *std::max_element(n.begin(), n.end()));
+          c.set("dem_wall_s_sum_over_ranks", dem_total);
+          c.set("dem_wall_s_busiest_rank", dem_max_rank);
+          c.set("share_of_wall_time_in_dem_busiest_rank", dem_max_rank / run_s);
+          c.set("wall_s_per_load_step", run_s / std::max(1u, result.steps));
+          c.set("wall_s_per_newton_iteration", run_s / std::max(1u, result.newton_iterations));
+          c.set("newton_iterations_per_step", double(result.newton_iterations) / std::max(1u, result.steps));
+        }
+      r.set("dem_costs", c);
+    }
   io::Json timing;
   for (const auto &[section, seconds] : problem.timer().get_summary_data(dealii::TimerOutput::total_wall_time))
     timing.set(section + " [s]", seconds);

@@ -146,7 +146,7 @@ TEST(PeriodicCell, NeighbourSearchMatchesBruteForceAtLargeShear)
       PeriodicCell c;
       Random rng(9 + variant);
       SizeSpec sizes;
-      sizes.d_min = variant ? 0.3e-3 : 1e-3; // size ratio up to ~6.7 in the second variant
+      sizes.d_min = variant ? 0.2e-3 : 1e-3; // diameter ratio 10 in the second variant
       make_gas(c, sample_diameters(sizes, 120, rng), 2600, 0.25, rng);
       c.set_time_step_factor(0.1);
       c.material.friction = 0.0;

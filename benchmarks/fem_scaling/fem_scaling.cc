@@ -1,5 +1,5 @@
 // FEM scaling: assembly and linear-solve wall time per Newton iteration of an elastoplastic
-// plane-strain biaxial test (Q1, Drucker-Prager, CG + AMG) at ~1e4 and ~1e5 dofs, on every rank of
+// plane-strain biaxial test (Q1, Drucker-Prager, CG + AMG) at ~1e4, ~1e5 and ~1e6 dofs, on every rank of
 // the launch (mpiexec -np 2) and on rank 0 alone.
 //   mpiexec -np 2 bench_fem_scaling [output.json]   (default benchmarks/results/fem_scaling.json)
 #include <deal.II/base/mpi.h>
@@ -69,7 +69,7 @@ int main(int argc, char **argv)
   MPI_Comm_split(MPI_COMM_WORLD, root ? 0 : MPI_UNDEFINED, 0, &alone);
   std::vector<Timing> timings;
   // 2 (n + 1)(2n + 1) dofs: n = 50 -> 1.0e4, n = 158 -> 1.0e5.
-  for (const unsigned int n : {50u, 158u})
+  for (const unsigned int n : {50u, 158u, 500u})
     {
       if (root)
         timings.push_back(measure(alone, n));

@@ -198,11 +198,14 @@ def main():
               "of w); c_m is the cohesion at the largest w; c_th = (3/(2 pi)) tan(phi) kappa s phi z / <D> "
               "(eq. 5) with kappa = %.4f N/m. c_th / c_m = %.2f (target within 15 %%)." %
               (100 * tab["w_saturated"], tab["kappa_N_per_m"], tab["c_th_Pa"] / tab["c_m_Pa"] if tab["c_m_Pa"] else float("nan")),
-              "", "## Yield loci per water content", "", "| w | c (Pa) | tan phi | R^2 |" +
-              (" c periodic (Pa) | tan phi periodic |" if tab_per else ""), "|---|---|---|---|" + ("---|---|" if tab_per else "")]
+              "", "## Yield loci per water content", "", "| w | c (Pa) | tan phi | R^2 | c at common tan phi (Pa) |" +
+              (" c periodic (Pa) | tan phi periodic |" if tab_per else ""), "|---|---|---|---|---|" + ("---|---|" if tab_per else "")]
     per_by_w = {x["w"]: x for x in tab_per["by_water_content"]} if tab_per else {}
+    # Cohesion with the slope fixed to the mean tan phi of the five fits (phi independent of w).
+    c_common = {w: float(np.mean([r["tau_Pa"] - tab["tan_phi"] * r["sigma_n_Pa"] for r in rs])) for w, rs in box.items()}
+    result["c_at_common_tan_phi_Pa"] = [{"w": w, "c_Pa": c} for w, c in c_common.items()]
     for x in tab["by_water_content"]:
-        row = "| %g %% | %.1f | %.3f | %.3f |" % (100 * x["w"], x["c_Pa"], x["tan_phi"], x["r2"])
+        row = "| %g %% | %.1f | %.3f | %.3f | %.1f |" % (100 * x["w"], x["c_Pa"], x["tan_phi"], x["r2"], c_common[x["w"]])
         if tab_per:
             p = per_by_w.get(x["w"])
             row += (" %.1f | %.3f |" % (p["c_Pa"], p["tan_phi"])) if p else " - | - |"
@@ -225,6 +228,10 @@ def main():
               "- total: %.0f s" % wt["total"], "",
               "Figures: `%s_fig4.png` (tau and plate rise vs displacement, 300 Pa, w = 0 and 1 %%), "
               "`%s_fig5a.png` (yield loci), `%s_fig5b.png` (c vs w)." % (pre, pre, pre), ""]
+    tmp = os.path.join(res_dir, "." + pre + ".json.tmp")
+    with open(tmp, "w") as f:
+        json.dump(result, f, indent=1)
+    os.replace(tmp, os.path.join(res_dir, pre + ".json"))
     disc = os.path.join(os.path.dirname(os.path.abspath(__file__)), "discussion.md")
     if os.path.exists(disc):
         with open(disc) as f:

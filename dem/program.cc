@@ -132,6 +132,8 @@ void ProgramRunner::steps(const Control &c, std::int64_t n, StageReport &r)
   for (std::int64_t k = 0; k < n; ++k)
     {
       apply_control(cell_, c);
+      if (check_energy_)
+        work_ += cell_.volume() * (cell_.stress().cwiseProduct(0.5 * (cell_.L + cell_.L.transpose()))).sum() * cell_.dt;
       cell_.run(1);
       ++r.steps;
       ++done_steps_;
@@ -141,6 +143,15 @@ void ProgramRunner::steps(const Control &c, std::int64_t n, StageReport &r)
           if (!std::isfinite(cell_.stress().norm()))
             throw RunError("the stress became NaN or infinite at step " + std::to_string(cell_.step_count) +
                            ": the time step is too large for these stiffnesses, or the cell blew up");
+          if (check_energy_)
+            {
+              const double e = cell_.kinetic_energy() + cell_.elastic_energy();
+              // Slack: 2x the budget plus 1e-3 of it per stage; the leapfrog error is < 1 %.
+              if (e > 2.0 * (energy_0_ + std::max(work_, 0.0)) + 1e-12)
+                throw RunError("energy check failed at step " + std::to_string(cell_.step_count) + ": kinetic + elastic energy " +
+                               std::to_string(e) + " J exceeds twice the initial energy plus the work done (" +
+                               std::to_string(energy_0_ + work_) + " J): the time step is unstable");
+            }
           progress_.update(planned_steps_ > 0 ? std::min(1.0, double(done_steps_) / planned_steps_) : 0.0,
                            "stage " + std::to_string(stage_index_ + 1) + "/" + std::to_string(program_.stages.size()));
         }
@@ -235,6 +246,14 @@ void ProgramRunner::run_stage(const Stage &s, StageReport &r)
   if (s.friction >= 0.0)
     cell_.material.friction = s.friction;
   cell_.local_damping = s.local_damping;
+  // Dry loading stages only: wet cells also convert capillary potential energy, untracked here.
+  check_energy_ = s.kind != StageKind::prepare && s.kind != StageKind::water && !cell_.material.capillary &&
+                  cell_.grains.size() > 0 && cell_.n_contacts() > 0;
+  if (check_energy_)
+    {
+      energy_0_ = cell_.kinetic_energy() + cell_.elastic_energy();
+      work_     = 0.0;
+    }
   switch (s.kind)
     {
       case StageKind::prepare:

@@ -112,6 +112,10 @@ private:
   std::int64_t   snapshots_ = 0;
   io::Progress   progress_;
   std::int64_t   planned_steps_ = 0, done_steps_ = 0;
+  // Energy budget of a dry loading stage: E_kinetic + E_elastic <= E_0 + W (work V sigma:D dt)
+  // up to the integrator's small error. An unstable time step creates energy and is caught.
+  bool           check_energy_ = false;
+  double         energy_0_ = 0.0, work_ = 0.0;
 };
 
 /// The history columns (name [unit]); stresses tension positive, p and q compression positive.

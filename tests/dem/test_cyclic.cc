@@ -35,3 +35,20 @@ TEST(CyclicShear, ThousandCyclesConserveWaterAndList)
   EXPECT_TRUE(std::isfinite(c.stress().norm()));
   EXPECT_NEAR(c.strain(0, 1), 0.0, 1e-12); // the path closed
 }
+
+TEST(HardCases, TimeStepAboveStableLimitIsRefusedOrCaught)
+{
+  PeriodicCell c = loaded_packing();
+  EXPECT_THROW(c.set_time_step_factor(0.8), InputError); // refused unless forced
+  c.set_time_step_factor(2.5, /*force=*/true);           // beyond leapfrog's 2 sqrt(m/k)
+  Program prog;
+  prog.progress = false;
+  prog.output_interval = 100;
+  Stage s;
+  s.kind = StageKind::load;
+  s.control.L(0, 1) = 1.0;
+  s.strain_amount = 1.0;
+  prog.stages.push_back(s);
+  // The run must stop with a RunError (non-finite stress) rather than write garbage on.
+  EXPECT_THROW(ProgramRunner(c, prog).run(), RunError);
+}

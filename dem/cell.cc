@@ -1,4 +1,5 @@
 #include "dem/cell.h"
+#include "dem/stepping.h"
 
 #include <Eigen/LU>
 #include <algorithm>
@@ -10,12 +11,6 @@ namespace meniscus::dem
 {
 namespace
 {
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0)
-{
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
 std::array<int, 3> shift_components(std::uint8_t index)
 {
   return {index / 9 - 1, (index / 3) % 3 - 1, index % 3 - 1};
@@ -117,28 +112,10 @@ void PeriodicCell::update_range()
 void PeriodicCell::run(std::int64_t n)
 {
   for (std::int64_t s = 0; s < n; ++s)
-    {
-      auto t0 = Clock::now();
-      if (needs_rebuild())
-        {
-          rebuild_neighbours();
-          times.search += seconds_since(t0);
-          t0 = Clock::now();
-        }
-      // The law combination is resolved here, once per step, so that the pair loop itself has
-      // no branch on options and a dry scene runs no capillary code at all.
-      const bool wet = material.capillary;
-      if (material.tangential_law == TangentialLaw::cundall_strack)
-        wet ? compute_forces<TangentialLaw::cundall_strack, true>()
-            : compute_forces<TangentialLaw::cundall_strack, false>();
-      else
-        wet ? compute_forces<TangentialLaw::viscous_coulomb, true>()
-            : compute_forces<TangentialLaw::viscous_coulomb, false>();
-      const auto t1 = Clock::now();
-      times.forces += std::chrono::duration<double>(t1 - t0).count();
-      integrate();
-      times.integration += seconds_since(t1);
-    }
+    timed_step(
+      times, material, [this] { return needs_rebuild(); }, [this] { rebuild_neighbours(); },
+      [this](auto law, auto wet) { compute_forces<decltype(law)::value, decltype(wet)::value>(); },
+      [this] { integrate(); });
 }
 
 template <TangentialLaw tangential, bool wet>

@@ -10,6 +10,7 @@
 
 #include "dem/io.h"
 #include "dem/packing.h"
+#include "dem/stepping.h"
 
 namespace meniscus::dem
 {
@@ -314,28 +315,10 @@ void ShearBox::run(std::int64_t n)
   if (pairs_.empty() && n_rebuilds_ == 0)
     initialize();
   for (std::int64_t s = 0; s < n; ++s)
-    {
-      auto t0 = Clock::now();
-      if (needs_rebuild())
-        {
-          rebuild();
-          times.search += seconds_since(t0);
-          t0 = Clock::now();
-        }
-      // Resolved once per step: the pair loop has no branch on options and a dry box runs no
-      // capillary code.
-      const bool wet = material.capillary;
-      if (material.tangential_law == TangentialLaw::cundall_strack)
-        wet ? compute_forces<TangentialLaw::cundall_strack, true>()
-            : compute_forces<TangentialLaw::cundall_strack, false>();
-      else
-        wet ? compute_forces<TangentialLaw::viscous_coulomb, true>()
-            : compute_forces<TangentialLaw::viscous_coulomb, false>();
-      const auto t1 = Clock::now();
-      times.forces += std::chrono::duration<double>(t1 - t0).count();
-      integrate();
-      times.integration += seconds_since(t1);
-    }
+    timed_step(
+      times, material, [this] { return needs_rebuild(); }, [this] { rebuild(); },
+      [this](auto law, auto wet) { compute_forces<decltype(law)::value, decltype(wet)::value>(); },
+      [this] { integrate(); });
 }
 
 template <TangentialLaw tangential, bool wet>

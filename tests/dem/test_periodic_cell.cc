@@ -120,7 +120,7 @@ TEST(PeriodicCell, PairsAcrossFacesEdgesCorners)
 {
   const double side = 0.01, r = 1e-3, eps = 0.1e-3;
   // grain 0 near the origin; grain 1 near the face, edge or corner across the boundary
-  for (const Vec3 dir : {Vec3(1, 0, 0), Vec3(0, 1, 1), Vec3(1, 1, 1), Vec3(1, -1, 0)})
+  for (const Vec3 &dir : {Vec3(1, 0, 0), Vec3(0, 1, 1), Vec3(1, 1, 1), Vec3(1, -1, 0)})
     {
       const Vec3 d = dir.normalized();
       const Vec3 x0 = Vec3::Constant(0.5 * side) - 0.5 * side * dir + 0.5 * (2 * r - eps) * d;

@@ -1,4 +1,4 @@
-# The DEM engine: Eigen and the standard library only (no deal.II header may appear here), so
+# The DEM engine: Eigen and the standard library only (no finite-element library header may appear here), so
 # that it builds in seconds and can be used on its own.
 add_library(dem STATIC
   cell.cc

@@ -1,4 +1,4 @@
-// Basic types of the DEM engine (Eigen only: dem/ never includes deal.II).
+// Basic types of the DEM engine (Eigen only: dem/ never includes the finite-element library).
 #pragma once
 
 #include <Eigen/Core>

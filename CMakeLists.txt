@@ -23,7 +23,7 @@ option(MENISCUS_NATIVE "Tune for the build machine (-march=native)" ON)
 option(MENISCUS_WITH_DEALII "Build the fem/, coupling/ libraries and the meniscus executable" ON)
 
 if(MENISCUS_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_compile_options(-g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(MENISCUS_NATIVE AND NOT MENISCUS_SANITIZE)

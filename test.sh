@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 if [ "${1:-}" = "--sanitize" ]; then
-  export BUILD_DIR=build-asan BUILD_TYPE=RelWithDebInfo
+  export BUILD_DIR=build-asan BUILD_TYPE=Release  # deal.II knows Debug and Release only
   scripts/setup.sh -DMENISCUS_SANITIZE=ON
 else
   scripts/setup.sh

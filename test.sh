@@ -7,6 +7,9 @@ cd "$(dirname "$0")"
 if [ "${1:-}" = "--sanitize" ]; then
   export BUILD_DIR=build-asan BUILD_TYPE=Release  # deal.II knows Debug and Release only
   scripts/setup.sh -DMENISCUS_SANITIZE=ON
+  # Memory errors and undefined behaviour are checked; leak detection is off because deal.II's
+  # dependencies (Open MPI, Trilinos plugins) keep allocations until exit in every program.
+  export ASAN_OPTIONS="detect_leaks=0"
 else
   scripts/setup.sh
 fi

@@ -41,6 +41,22 @@ void Grains::add(const Vec3 &pos, double radius, double density)
   inv_inertia.push_back(1.0 / (0.4 * mass * radius * radius));
 }
 
+double Grains::kinetic_energy() const
+{
+  double e = 0.0;
+  for (std::size_t i = 0; i < size(); ++i)
+    e += 0.5 * m[i] * v[i].squaredNorm() + 0.5 / inv_inertia[i] * w[i].squaredNorm();
+  return e;
+}
+
+double Grains::mean_net_force() const
+{
+  double s = 0.0;
+  for (const auto &fi : f)
+    s += fi.norm();
+  return size() ? s / size() : 0.0;
+}
+
 void Grains::clear_motion()
 {
   std::fill(v.begin(), v.end(), Vec3::Zero());
@@ -500,20 +516,10 @@ double PeriodicCell::unbalanced_force_ratio() const
 {
   if (n_contacts_ == 0 || sum_contact_force_ <= 0.0)
     return 0.0;
-  double sum_net = 0.0;
-  for (const auto &f : grains.f)
-    sum_net += f.norm();
-  return (sum_net / grains.size()) / (sum_contact_force_ / n_contacts_);
+  return grains.mean_net_force() / (sum_contact_force_ / n_contacts_);
 }
 
-double PeriodicCell::kinetic_energy() const
-{
-  double e = 0.0;
-  for (std::size_t i = 0; i < grains.size(); ++i)
-    e += 0.5 * grains.m[i] * grains.v[i].squaredNorm() +
-         0.5 / grains.inv_inertia[i] * grains.w[i].squaredNorm();
-  return e;
-}
+double PeriodicCell::kinetic_energy() const { return grains.kinetic_energy(); }
 
 double PeriodicCell::elastic_energy() const
 {

@@ -53,6 +53,10 @@ struct Grains
   std::size_t size() const { return r.size(); }
   void        add(const Vec3 &pos, double radius, double density);
   void        clear_motion();
+  /// Translational and rotational kinetic energy of the fluctuations [J].
+  double      kinetic_energy() const;
+  /// Mean magnitude of the net force on a grain [N] (numerator of the unbalanced force ratio).
+  double      mean_net_force() const;
 };
 
 /// One entry of the Verlet list: a pair (i < j) with the image shift n of j, and its history.

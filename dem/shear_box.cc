@@ -502,19 +502,10 @@ double ShearBox::unbalanced_force_ratio() const
   const std::int64_t nc = n_contacts_ + n_wall_contacts_;
   if (nc == 0 || sum_contact_force_ <= 0.0)
     return 0.0;
-  double s = 0.0;
-  for (const auto &f : grains.f)
-    s += f.norm();
-  return (s / grains.size()) / (sum_contact_force_ / nc);
+  return grains.mean_net_force() / (sum_contact_force_ / nc);
 }
 
-double ShearBox::kinetic_energy() const
-{
-  double e = 0.0;
-  for (std::size_t i = 0; i < grains.size(); ++i)
-    e += 0.5 * grains.m[i] * grains.v[i].squaredNorm() + 0.5 / grains.inv_inertia[i] * grains.w[i].squaredNorm();
-  return e;
-}
+double ShearBox::kinetic_energy() const { return grains.kinetic_energy(); }
 
 double ShearBox::max_grain_speed() const
 {

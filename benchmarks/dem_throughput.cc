@@ -39,6 +39,7 @@ PeriodicCell prepared(std::size_t n)
   prog.stages.push_back(s);
   ProgramRunner(c, prog).run();
   c.material.friction = 0.4;
+  c.local_damping     = 0.0; // the preparation's numerical damping is not part of the scene
   c.L.setZero();
   return c;
 }

@@ -138,13 +138,34 @@ template <TangentialLaw tangential, bool wet>
 void PeriodicCell::compute_forces()
 {
   Grains &g = grains;
-  const std::size_t n = g.size();
   std::fill(g.f.begin(), g.f.end(), Vec3::Zero());
   std::fill(g.t.begin(), g.t.end(), Vec3::Zero());
   for (std::uint8_t k = 0; k < 27; ++k)
     {
       const auto c = shift_components(k);
       shift_table_[k] = h.col(0) * c[0] + h.col(1) * c[1] + h.col(2) * c[2];
+    }
+
+  // Pass 1: which list pairs interact this step. About half of a Verlet list is not in contact,
+  // and that half is unpredictable: branching on it per pair costs a mispredicted branch per
+  // pair. The pairs that interact are compacted without branches; a pair that does not
+  // interact loses its state here (its spring restarts from zero at the next contact, pass 2).
+  const double *x = g.x.data()->data();
+  const double *r = g.r.data();
+  active_.resize(pairs_.size());
+  std::size_t n_active = 0;
+  for (std::size_t p = 0; p < pairs_.size(); ++p)
+    {
+      Pair &P = pairs_[p];
+      const double *xi = x + 3 * P.i, *xj = x + 3 * P.j, *s = shift_table_[P.shift].data();
+      const double b0 = xj[0] + s[0] - xi[0], b1 = xj[1] + s[1] - xi[1], b2 = xj[2] + s[2] - xi[2];
+      const double rsum = r[P.i] + r[P.j];
+      bool touch = b0 * b0 + b1 * b1 + b2 * b2 < rsum * rsum;
+      if constexpr (wet)
+        touch |= (P.state & Pair::has_bridge) != 0;
+      P.state &= static_cast<std::uint8_t>(-static_cast<int>(touch));
+      active_[n_active] = static_cast<std::uint32_t>(p);
+      n_active += touch;
     }
 
   // The spin of the cell is carried by the lattice; grains' angular velocities are fluctuations
@@ -165,36 +186,27 @@ void PeriodicCell::compute_forces()
   double st[6] = {0, 0, 0, 0, 0, 0};
   double sum_f = 0.0;
   std::int64_t n_contacts = 0, n_bridges = 0, n_sliding = 0;
-  (void)n;
 
-  for (std::size_t p = 0; p < pairs_.size(); ++p)
+  // Pass 2: the interacting pairs, in list order (the same summation order as one pass).
+  for (std::size_t a = 0; a < n_active; ++a)
     {
+      const std::size_t p = active_[a];
       Pair &P = pairs_[p];
       const Vec3   b    = g.x[P.j] + shift_table_[P.shift] - g.x[P.i];
       const double d2   = b.squaredNorm();
-      const double rsum = g.r[P.i] + g.r[P.j];
-      bool bridged = false;
-      if constexpr (wet)
-        bridged = P.state & Pair::has_bridge;
-      if (d2 >= rsum * rsum && !bridged)
-        {
-          if (P.state)
-            {
-              P.state = 0;
-              P.u_t.setZero();
-            }
-          continue;
-        }
-      const double d   = std::sqrt(d2);
-      const Vec3   nrm = b * (1.0 / d);
-      const double gap = d - rsum;
+      const double rsum = r[P.i] + r[P.j];
+      const double d    = std::sqrt(d2);
+      const Vec3   nrm  = b * (1.0 / d);
+      const double gap  = d - rsum;
       Vec3 force = Vec3::Zero(); // on j
 
       if (gap < 0.0)
         {
+          if (!(P.state & Pair::in_contact))
+            P.u_t.setZero(); // a new contact
           // Lever arms meet at one point (l_i + l_j = |b|): rigid motions give zero v_rel.
-          const double li   = g.r[P.i] + 0.5 * gap;
-          const double lj   = g.r[P.j] + 0.5 * gap;
+          const double li   = r[P.i] + 0.5 * gap;
+          const double lj   = r[P.j] + 0.5 * gap;
           const Vec3   vrel = g.v[P.j] - g.v[P.i] + D * b - (li * g.w[P.i] + lj * g.w[P.j]).cross(nrm);
           const double vn   = vrel.dot(nrm);
           const double fn   = law::normal_spring_dashpot(k_n, P.gamma_n, gap, vn);
@@ -236,10 +248,7 @@ void PeriodicCell::compute_forces()
           n_sliding += slide;
         }
       else
-        {
-          P.state &= Pair::has_bridge;
-          P.u_t.setZero();
-        }
+        P.state &= Pair::has_bridge;
 
       if constexpr (wet)
         {
@@ -258,7 +267,7 @@ void PeriodicCell::compute_forces()
             {
               B.volume = water.share * rsum;
               water.free -= B.volume;
-              B.law = law::soulie_bridge(g.r[P.i], g.r[P.j], B.volume, material.surface_tension,
+              B.law = law::soulie_bridge(r[P.i], r[P.j], B.volume, material.surface_tension,
                                          material.contact_angle);
               P.state |= Pair::has_bridge;
               ++water.formed;
@@ -286,46 +295,79 @@ void PeriodicCell::compute_forces()
   n_sliding_  = n_sliding;
 }
 
-void PeriodicCell::integrate()
+template <bool damped, bool kinetic>
+void PeriodicCell::integrate_grains(const Mat3 &A)
 {
+  // Plain loops over the coordinate arrays: with 3-vectors the compiler otherwise mixes packed
+  // and scalar stores to the same element and stalls on store forwarding.
   Grains &g = grains;
-  // Second-order map of dh/dt = L h: with a spin, I + L dt alone would grow the volume by
-  // (omega dt)^2 per step, i.e. create stress out of a rigid rotation.
-  const Mat3   Ldt  = dt * L;
-  const Mat3   A    = Mat3::Identity() + Ldt + 0.5 * Ldt * Ldt;
-  const double step = dt;
-  const double alpha = local_damping;
+  const std::size_t n = g.size();
+  double *x = g.x.data()->data(), *v = g.v.data()->data(), *w = g.w.data()->data();
+  double *moved = x_at_build_.data()->data();
+  const double *f = g.f.data()->data(), *t = g.t.data()->data();
+  const double *inv_m = g.inv_m.data(), *inv_i = g.inv_inertia.data();
+  const double step = dt, alpha = local_damping;
+  // Cundall's local non-viscous damping: removes a fraction alpha of the force's power whatever
+  // the velocity magnitude; only for relaxation phases (it is not physical).
+  auto damp = [alpha](double force, double vel) {
+    return vel != 0.0 ? force - std::copysign(alpha * std::abs(force), vel) : force;
+  };
   double max_d2 = max_disp2_;
-  Mat3 kin = Mat3::Zero();
-  for (std::size_t i = 0; i < g.size(); ++i)
+  double kin[6] = {0, 0, 0, 0, 0, 0};
+  for (std::size_t i = 0; i < n; ++i)
     {
-      Vec3 f = g.f[i];
-      Vec3 t = g.t[i];
-      if (alpha > 0.0)
+      double *xi = x + 3 * i, *vi = v + 3 * i, *wi = w + 3 * i, *mi = moved + 3 * i;
+      const double cm = step * inv_m[i], ci = step * inv_i[i];
+      double vn[3], dx[3];
+      for (int k = 0; k < 3; ++k)
         {
-          // Cundall's local non-viscous damping: removes a fraction alpha of the force's power
-          // whatever the velocity magnitude; only for relaxation phases (it is not physical).
-          for (int k = 0; k < 3; ++k)
-            {
-              f[k] -= g.v[i][k] != 0.0 ? std::copysign(alpha * std::abs(f[k]), g.v[i][k]) : 0.0;
-              t[k] -= g.w[i][k] != 0.0 ? std::copysign(alpha * std::abs(t[k]), g.w[i][k]) : 0.0;
-            }
+          const double fk = damped ? damp(f[3 * i + k], vi[k]) : f[3 * i + k];
+          const double tk = damped ? damp(t[3 * i + k], wi[k]) : t[3 * i + k];
+          vn[k] = vi[k] + cm * fk;
+          wi[k] += ci * tk;
+          dx[k] = step * vn[k];
         }
-      g.v[i] += (step * g.inv_m[i]) * f;
-      g.w[i] += (step * g.inv_inertia[i]) * t;
-      const Vec3 dx = step * g.v[i];
-      g.x[i] = A * g.x[i] + dx;
-      x_at_build_[i] += dx; // fluctuating displacement since the last build
-      max_d2 = std::max(max_d2, x_at_build_[i].squaredNorm());
-      if (kinetic_stress)
-        kin.noalias() -= g.m[i] * g.v[i] * g.v[i].transpose();
+      const double x0 = xi[0], x1 = xi[1], x2 = xi[2];
+      for (int k = 0; k < 3; ++k)
+        {
+          vi[k] = vn[k];
+          xi[k] = A(k, 0) * x0 + A(k, 1) * x1 + A(k, 2) * x2 + dx[k];
+          mi[k] += dx[k]; // fluctuating displacement since the last build
+        }
+      max_d2 = std::max(max_d2, mi[0] * mi[0] + mi[1] * mi[1] + mi[2] * mi[2]);
+      if constexpr (kinetic)
+        {
+          const double m = 1.0 / inv_m[i];
+          kin[0] += m * vn[0] * vn[0];
+          kin[1] += m * vn[1] * vn[1];
+          kin[2] += m * vn[2] * vn[2];
+          kin[3] += m * vn[1] * vn[2];
+          kin[4] += m * vn[0] * vn[2];
+          kin[5] += m * vn[0] * vn[1];
+        }
     }
   max_disp2_ = max_d2;
-  h          = A * h;
+  // -sum m v (x) v, divided by the volume of the new cell in integrate().
+  stress_kinetic_ << kin[0], kin[5], kin[4], kin[5], kin[1], kin[3], kin[4], kin[3], kin[2];
+  stress_kinetic_ *= -1.0;
+}
+
+void PeriodicCell::integrate()
+{
+  // Second-order map of dh/dt = L h: with a spin, I + L dt alone would grow the volume by
+  // (omega dt)^2 per step, i.e. create stress out of a rigid rotation.
+  const Mat3 Ldt = dt * L;
+  const Mat3 A   = Mat3::Identity() + Ldt + 0.5 * Ldt * Ldt;
+  const bool damped = local_damping > 0.0;
+  if (damped)
+    kinetic_stress ? integrate_grains<true, true>(A) : integrate_grains<true, false>(A);
+  else
+    kinetic_stress ? integrate_grains<false, true>(A) : integrate_grains<false, false>(A);
+  h = A * h;
+  stress_kinetic_ /= volume();
   strain += dt * 0.5 * (L + L.transpose());
   time += dt;
   ++step_count;
-  stress_kinetic_ = kinetic_stress ? Mat3(kin / volume()) : Mat3::Zero();
 }
 
 bool PeriodicCell::needs_rebuild() const
@@ -529,7 +571,8 @@ double PeriodicCell::elastic_energy() const
       const double gap = branch(P).norm() - grains.r[P.i] - grains.r[P.j];
       if (gap < 0.0)
         e += 0.5 * material.normal_stiffness * gap * gap;
-      if (material.tangential_law == TangentialLaw::cundall_strack)
+      // A spring left over from a contact lost since the last step is not stored energy.
+      if (material.tangential_law == TangentialLaw::cundall_strack && (P.state & Pair::in_contact))
         e += 0.5 * material.tangential_stiffness * P.u_t.squaredNorm();
     }
   return e;

@@ -194,12 +194,15 @@ private:
   template <TangentialLaw law, bool wet>
   void compute_forces();
   void integrate();
+  template <bool damped, bool kinetic>
+  void integrate_grains(const Mat3 &A);
   bool needs_rebuild() const;
   void build_list();
   void update_range();
   void refresh_bridge(std::size_t p);
 
   std::vector<Pair>   pairs_;
+  std::vector<std::uint32_t> active_; ///< scratch: the list pairs that interact this step
   std::vector<Bridge> bridges_;
   std::vector<Vec3>   x_at_build_;
   Mat3                h_at_build_ = Mat3::Identity();

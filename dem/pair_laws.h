@@ -128,8 +128,10 @@ inline CapillaryBridge soulie_bridge(double r_a, double r_b, double volume, doub
 /// Capillary force of an intact bridge at gap delta_n [N], negative (attractive).
 inline double capillary_force(const CapillaryBridge &b, double gap)
 {
-  const double g = std::max(gap, 0.0);
-  return -b.prefactor * (b.exp_b * std::exp(b.a_over_r2 * g) + b.c);
+  // In contact the force is held at its gap-0 value; exp(0) = 1 exactly, so skipping the call
+  // there (most bridges of a packing are in contact) changes no result.
+  const double e = gap > 0.0 ? std::exp(b.a_over_r2 * gap) : 1.0;
+  return -b.prefactor * (b.exp_b * e + b.c);
 }
 
 /// Force scale kappa of eq. 5, f_max = kappa sqrt(D1 D2): kappa = (pi/2) gamma (exp(B) + C).

@@ -32,11 +32,61 @@ std::vector<std::string> history_columns()
           "sliding_fraction [-]"};
 }
 
+bool network_spans_cell(const PeriodicCell &cell)
+{
+  // Breadth-first search over the graph of interacting pairs, giving every grain the lattice
+  // offset of the image reached from its cluster's root. Meeting a grain again at another
+  // offset closes a loop around the periodic cell.
+  const std::size_t n = cell.grains.size();
+  std::vector<std::vector<std::pair<int, Eigen::Vector3i>>> next(n);
+  for (const Pair &P : cell.pairs())
+    {
+      const bool linked = (P.state & Pair::in_contact) || (P.state & Pair::has_bridge);
+      if (!linked)
+        continue;
+      const Eigen::Vector3i s(P.shift / 9 - 1, (P.shift / 3) % 3 - 1, P.shift % 3 - 1);
+      next[P.i].emplace_back(P.j, s);
+      next[P.j].emplace_back(P.i, -s);
+    }
+  std::vector<char> seen(n, 0);
+  std::vector<Eigen::Vector3i> offset(n, Eigen::Vector3i::Zero());
+  std::vector<int> queue;
+  for (std::size_t root = 0; root < n; ++root)
+    {
+      if (seen[root])
+        continue;
+      seen[root] = 1;
+      queue.assign(1, static_cast<int>(root));
+      for (std::size_t q = 0; q < queue.size(); ++q)
+        {
+          const int i = queue[q];
+          for (const auto &[j, s] : next[i])
+            {
+              const Eigen::Vector3i o = offset[i] + s;
+              if (!seen[j])
+                {
+                  seen[j]   = 1;
+                  offset[j] = o;
+                  queue.push_back(j);
+                }
+              else if (offset[j] != o)
+                return true;
+            }
+        }
+    }
+  return false;
+}
+
 std::vector<Mat3> read_increments(const std::string &path)
 {
   std::ifstream is(path);
   if (!is)
     throw InputError("strain path file '" + path + "' cannot be opened");
+  return read_increments(is, path);
+}
+
+std::vector<Mat3> read_increments(std::istream &is, const std::string &path)
+{
   std::vector<Mat3> out;
   std::string line;
   int lineno = 0;
@@ -80,6 +130,12 @@ std::vector<Mat3> read_increments(const std::string &path)
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b)
           m(a, b) = v[3 * a + b];
+      // The step count of an increment is |H| / (rate dt): an absurd component (a typo, a
+      // unit error) would run for ever instead of failing. 1 is a 100 % strain in one row.
+      if (!(m.cwiseAbs().maxCoeff() <= 1.0))
+        throw InputError("strain path file '" + path + "', line " + std::to_string(lineno) +
+                         ": increment component " + std::to_string(m.cwiseAbs().maxCoeff()) +
+                         " is not allowed (|component| <= 1 per row; split larger increments)");
       out.push_back(m);
     }
   if (out.empty())
@@ -139,7 +195,7 @@ void ProgramRunner::steps(const Control &c, std::int64_t n, StageReport &r)
       ++done_steps_;
       if (cell_.step_count % out == 0)
         {
-          record();
+          // Checked before the row is recorded: a non-finite state never reaches history.csv.
           if (!std::isfinite(cell_.stress().norm()))
             throw RunError("the stress became NaN or infinite at step " + std::to_string(cell_.step_count) +
                            ": the time step is too large for these stiffnesses, or the cell blew up");
@@ -152,6 +208,7 @@ void ProgramRunner::steps(const Control &c, std::int64_t n, StageReport &r)
                                std::to_string(e) + " J exceeds twice the initial energy plus the work done (" +
                                std::to_string(energy_0_ + work_) + " J): the time step is unstable");
             }
+          record();
           progress_.update(planned_steps_ > 0 ? std::min(1.0, double(done_steps_) / planned_steps_) : 0.0,
                            "stage " + std::to_string(stage_index_ + 1) + "/" + std::to_string(program_.stages.size()));
         }
@@ -321,11 +378,27 @@ std::vector<StageReport> ProgramRunner::run()
       StageReport  r;
       r.label = s.label;
       const double t0 = wall_now();
-      run_stage(s, r);
+      try
+        {
+          run_stage(s, r);
+        }
+      catch (const RunError &)
+        {
+          // The rows recorded so far are finite (checked before recording): keep them on disk
+          // up to the failure, so that a failed run still shows how it got there.
+          history_.flush();
+          throw;
+        }
       r.wall_s = wall_now() - t0;
       r.stress = cell_.stress();
       r.strain = cell_.strain;
+      r.n_contacts   = cell_.n_contacts();
+      r.n_bridges    = cell_.n_bridges();
+      r.network_lost = !network_spans_cell(cell_);
       reports.push_back(r);
+      if (!std::isfinite(cell_.stress().norm()))
+        throw RunError("the stress became NaN or infinite in stage '" + s.label + "' (step " +
+                       std::to_string(cell_.step_count) + "): the cell blew up");
       record();
       history_.flush();
     }

@@ -81,11 +81,18 @@ struct StageReport
   bool         converged = true; ///< relaxation criterion met (relax, water, prepare)
   Mat3         stress = Mat3::Zero();
   Mat3         strain = Mat3::Zero();
+  std::int64_t n_contacts = 0, n_bridges = 0; ///< at the end of the stage
+  /// At the end of the stage no cluster of contacts and bridges spans the periodic cell
+  /// (network_spans_cell): the cell carries no macroscopic stress and has no stiffness (a gas,
+  /// or a wet cell pulled apart into clumps). Reported, not an error: the caller decides.
+  bool         network_lost = false;
 };
 
 /// Reads displacement-gradient increments, 9 numbers per row (xx xy xz yx yy yz zx zy zz),
 /// comma or blank separated, '#' comments and a non-numeric header line allowed.
 std::vector<Mat3> read_increments(const std::string &path);
+/// The same from a stream; `name` labels the messages.
+std::vector<Mat3> read_increments(std::istream &is, const std::string &name);
 
 class ProgramRunner
 {
@@ -117,6 +124,12 @@ private:
   bool           check_energy_ = false;
   double         energy_0_ = 0.0, work_ = 0.0;
 };
+
+/// True when the contacts and bridges form a cluster that wraps around the periodic cell (a
+/// closed loop of pairs whose image shifts add up to a non-zero lattice vector): a network that
+/// can carry a macroscopic stress. A gas, or a cell pulled apart into separate clumps held by
+/// their own bridges, has none.
+bool network_spans_cell(const PeriodicCell &cell);
 
 /// The history columns (name [unit]); stresses tension positive, p and q compression positive.
 std::vector<std::string> history_columns();

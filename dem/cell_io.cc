@@ -2,6 +2,7 @@
 // Every floating-point number is written as a hexadecimal float, so that loading and
 // continuing reproduces the uninterrupted run bit for bit: the neighbour list is stored in its
 // order with its histories, together with the displacement record that decides the next rebuild.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -28,10 +29,11 @@ void put(std::ostream &os, const Mat3 &m)
 class Reader
 {
 public:
-  Reader(std::istream &is, const std::string &file) : is_(is), file_(file) {}
+  Reader(std::istream &is, const std::string &text, const std::string &file) : is_(is), text_(text), file_(file) {}
   double num(const char *what)
   {
     std::string tok;
+    mark();
     if (!(is_ >> tok))
       fail(std::string("file ends before ") + what + " (truncated?)");
     try
@@ -44,14 +46,19 @@ public:
       }
     catch (const std::exception &)
       {
-        fail(std::string("cannot read ") + what + " from '" + tok + "'");
+        fail(std::string("cannot read ") + what + " from '" + shown(tok) + "' (allowed: a finite number)");
       }
     return 0.0;
   }
   long integer(const char *what, long lo, long hi)
   {
+    // Counters are written as decimal integers; above 2^53 a double no longer holds every
+    // integer, and converting a value beyond the range of long is undefined: refuse both.
+    constexpr long exact = 1L << 53;
+    hi = std::min(hi, exact);
+    lo = std::max(lo, -exact);
     const double v = num(what);
-    if (v != std::floor(v) || v < lo || v > hi)
+    if (v != std::floor(v) || v < double(lo) || v > double(hi))
       fail(std::string(what) + " = " + std::to_string(v) + " is not an integer in [" +
            std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return static_cast<long>(v);
@@ -61,17 +68,58 @@ public:
   void word(const std::string &expected)
   {
     std::string tok;
+    mark();
     if (!(is_ >> tok) || tok != expected)
-      fail("expected '" + expected + "', found '" + tok + "'");
+      fail("expected '" + expected + "', found '" + shown(tok) + "'" + (tok.empty() ? " (end of file: truncated?)" : ""));
+  }
+  /// A number that must lie in [lo, hi] (physically meaningful values only).
+  double num_in(const char *what, double lo, double hi, const char *allowed)
+  {
+    const double v = num(what);
+    if (!(v >= lo && v <= hi))
+      fail(std::string(what) + " = " + to_string(v) + " is not allowed (" + allowed + ")");
+    return v;
+  }
+  /// True when only blanks are left.
+  bool at_end()
+  {
+    std::string tok;
+    return !(is_ >> tok);
+  }
+  /// Remembers where the next token starts, for the line number of a message.
+  void mark()
+  {
+    const auto p = is_.tellg();
+    pos_ = p < 0 ? text_.size() : static_cast<std::size_t>(p);
   }
   [[noreturn]] void fail(const std::string &msg) const
   {
-    throw InputError("cell file '" + file_ + "': " + msg);
+    std::size_t at = std::min(text_.find_first_not_of(" \t\r\n", pos_), text_.size());
+    const long line = 1 + std::count(text_.begin(), text_.begin() + static_cast<long>(at), '\n');
+    throw InputError("cell file '" + file_ + "', line " + std::to_string(line) + ": " + msg);
+  }
+  /// A token as it may appear in a message: at most 40 characters, control bytes as '?'.
+  static std::string shown(const std::string &tok)
+  {
+    std::string out = tok.size() > 40 ? tok.substr(0, 40) + "..." : tok;
+    for (char &ch : out)
+      if (static_cast<unsigned char>(ch) < 0x20 || static_cast<unsigned char>(ch) >= 0x7f)
+        ch = '?';
+    return out;
+  }
+  static std::string to_string(double v)
+  {
+    std::ostringstream os;
+    os.precision(17);
+    os << v;
+    return os.str();
   }
 
 private:
-  std::istream &is_;
-  std::string   file_;
+  std::istream      &is_;
+  const std::string &text_;
+  std::string        file_;
+  std::size_t        pos_ = 0;
 };
 } // namespace
 
@@ -111,7 +159,8 @@ std::string PeriodicCell::serialize() const
       put(os, grains.x[i]);
       put(os, grains.v[i]);
       put(os, grains.w[i]);
-      put(os, x_at_build_[i]);
+      // A cell that was never initialised has no displacement record yet: zero is exact.
+      put(os, i < x_at_build_.size() ? x_at_build_[i] : Vec3::Zero().eval());
       os << '\n';
     }
   os << "pairs " << pairs_.size() << ' ' << int(material.capillary) << '\n';
@@ -121,7 +170,7 @@ std::string PeriodicCell::serialize() const
       os << P.i << ' ' << P.j << ' ' << int(P.shift) << ' ' << int(P.state) << ' ' << P.gamma_n;
       put(os, P.u_t);
       if (material.capillary)
-        os << ' ' << bridges_[p].volume;
+        os << ' ' << (p < bridges_.size() ? bridges_[p].volume : 0.0);
       os << '\n';
     }
   os << "end\n";
@@ -146,27 +195,33 @@ void PeriodicCell::load(const std::string &filename)
 void PeriodicCell::deserialize(const std::string &text, const std::string &filename)
 {
   std::istringstream is(text);
-  Reader rd(is, filename);
+  Reader rd(is, text, filename);
   std::string head;
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos)
+    rd.fail("the file is empty (expected a cell state starting with '" + std::string(magic) + " " +
+            std::to_string(version) + "')");
   if (!(is >> head) || head != magic)
-    rd.fail("not a Meniscus cell file (first word '" + head + "', expected '" + magic + "')");
+    rd.fail("not a Meniscus cell file (first word '" + Reader::shown(head) + "', expected '" + magic + "')");
   const long ver = rd.integer("format version", 0, 1000000);
   if (ver != version)
     rd.fail("format version " + std::to_string(ver) + " is not supported (this build reads version " +
             std::to_string(version) + ")");
   rd.word("material");
   Material m;
-  m.density              = rd.num("density");
-  m.normal_stiffness     = rd.num("normal stiffness");
-  m.damping_ratio        = rd.num("damping ratio");
-  m.friction             = rd.num("friction");
+  // The same ranges as the parameter files (coupling/app/dem_parameters.cc): a value no
+  // parameter file can produce is a damaged file, not a state to continue from.
+  constexpr double huge = std::numeric_limits<double>::max();
+  m.density              = rd.num_in("density", std::numeric_limits<double>::min(), huge, "> 0 kg/m^3");
+  m.normal_stiffness     = rd.num_in("normal stiffness", std::numeric_limits<double>::min(), huge, "> 0 N/m");
+  m.damping_ratio        = rd.num_in("damping ratio", 0.0, 1.0, "0 to 1");
+  m.friction             = rd.num_in("friction", 0.0, huge, ">= 0");
   m.tangential_law       = static_cast<TangentialLaw>(rd.integer("tangential law", 0, 1));
-  m.tangential_stiffness = rd.num("tangential stiffness");
-  m.tangential_viscosity = rd.num("tangential viscosity");
+  m.tangential_stiffness = rd.num_in("tangential stiffness", 0.0, huge, ">= 0 N/m");
+  m.tangential_viscosity = rd.num_in("tangential viscosity", 0.0, huge, ">= 0 N s/m");
   m.capillary            = rd.integer("capillary flag", 0, 1);
-  m.surface_tension      = rd.num("surface tension");
-  m.contact_angle        = rd.num("contact angle");
-  m.water_density        = rd.num("water density");
+  m.surface_tension      = rd.num_in("surface tension", 0.0, huge, ">= 0 N/m");
+  m.contact_angle        = rd.num_in("contact angle", 0.0, 0.5 * law::pi, "0 to pi/2 rad");
+  m.water_density        = rd.num_in("water density", std::numeric_limits<double>::min(), huge, "> 0 kg/m^3");
   rd.word("cell");
   PeriodicCell c;
   c.material      = m;
@@ -175,18 +230,28 @@ void PeriodicCell::deserialize(const std::string &text, const std::string &filen
   c.strain        = rd.mat("strain");
   c.time          = rd.num("time");
   c.step_count    = rd.integer("step count", 0, std::numeric_limits<long>::max());
-  c.dt            = rd.num("time step");
-  c.local_damping = rd.num("local damping");
-  c.skin_factor   = rd.num("skin factor");
+  c.dt            = rd.num_in("time step", std::numeric_limits<double>::min(), huge, "> 0 s");
+  c.local_damping = rd.num_in("local damping", 0.0, 0.99, "0 to 0.99");
+  c.skin_factor   = rd.num_in("skin factor", 0.0, 2.0, "0 to 2");
   c.kinetic_stress = rd.integer("kinetic flag", 0, 1);
-  if (!(c.h.determinant() != 0.0) || !std::isfinite(c.h.determinant()))
+  // A singular or overflowing lattice cannot be inverted; its reciprocal is used by every search.
+  // The inverse is stored before the test: `a.inverse().allFinite()` as one expression can
+  // return false for a plain diagonal matrix (GCC 12, Eigen 3.4, -march=native).
+  auto invertible = [](const Mat3 &a) {
+    const double det = a.determinant();
+    const Mat3   inv = a.inverse();
+    return det != 0.0 && std::isfinite(det) && inv.allFinite();
+  };
+  if (!invertible(c.h))
     rd.fail("cell matrix is singular or not finite");
   rd.word("build");
   c.h_at_build_ = rd.mat("build cell matrix");
-  c.max_disp2_  = rd.num("displacement record");
-  c.range_      = rd.num("interaction range");
-  c.skin_       = rd.num("skin");
-  c.r_max_      = rd.num("largest radius");
+  if (!invertible(c.h_at_build_))
+    rd.fail("build cell matrix is singular or not finite");
+  c.max_disp2_  = rd.num_in("displacement record", 0.0, huge, ">= 0 m^2");
+  c.range_      = rd.num_in("interaction range", 0.0, huge, ">= 0 m");
+  c.skin_       = rd.num_in("skin", 0.0, huge, ">= 0 m");
+  c.r_max_      = rd.num_in("largest radius", 0.0, huge, ">= 0 m");
   rd.word("measures");
   c.stress_contact_   = rd.mat("contact stress");
   c.stress_capillary_ = rd.mat("capillary stress");
@@ -199,26 +264,43 @@ void PeriodicCell::deserialize(const std::string &text, const std::string &filen
   c.n_sliding_  = rd.integer("number of sliding contacts", 0, std::numeric_limits<long>::max());
   c.n_rebuilds_ = rd.integer("number of rebuilds", 0, std::numeric_limits<long>::max());
   rd.word("water");
-  c.water.total    = rd.num("total water");
-  c.water.free     = rd.num("free water");
-  c.water.share    = rd.num("water share");
-  c.water.content  = rd.num("water content");
+  c.water.total    = rd.num_in("total water", 0.0, huge, ">= 0 m^3");
+  c.water.free     = rd.num_in("free water", 0.0, huge, ">= 0 m^3");
+  c.water.share    = rd.num_in("water share", 0.0, huge, ">= 0 m^3/m");
+  c.water.content  = rd.num_in("water content", 0.0, 1.0, "0 to 1");
   c.water.formed   = rd.integer("bridges formed", 0, std::numeric_limits<long>::max());
   c.water.ruptured = rd.integer("bridges ruptured", 0, std::numeric_limits<long>::max());
   rd.word("grains");
+  // Each grain line holds 17 numbers (at least 34 characters), each pair line 8 or 9: a count
+  // the rest of the text cannot hold is a damaged header, refused before anything is allocated.
   const long n = rd.integer("number of grains", 2, 100000000);
+  if (static_cast<std::size_t>(n) > text.size() / 34)
+    rd.fail("declares " + std::to_string(n) + " grains, more than the file can hold (truncated?)");
   c.x_at_build_.resize(n);
+  const Mat3 hinv = c.h.inverse();
   for (long i = 0; i < n; ++i)
     {
       const double r    = rd.num("radius");
       const double mass = rd.num("mass");
       if (!(r > 0.0) || !(mass > 0.0))
-        rd.fail("grain " + std::to_string(i) + ": radius and mass must be positive");
+        rd.fail("grain " + std::to_string(i) + ": radius " + Reader::to_string(r) + " m and mass " +
+                Reader::to_string(mass) + " kg must be positive");
       c.grains.add(Vec3::Zero(), r, 1.0);
       c.grains.m[i] = mass;
       c.grains.inv_m[i] = 1.0 / mass;
       c.grains.inv_inertia[i] = 1.0 / (0.4 * mass * r * r);
+      if (!std::isfinite(c.grains.inv_m[i]) || !std::isfinite(c.grains.inv_inertia[i]) ||
+          !(c.grains.inv_inertia[i] > 0.0))
+        rd.fail("grain " + std::to_string(i) + ": radius " + Reader::to_string(r) + " m and mass " +
+                Reader::to_string(mass) + " kg give no finite inverse mass and inertia");
       c.grains.x[i] = rd.vec("position");
+      // Positions are wrapped into the cell at every rebuild and move less than a skin between
+      // two: far outside it (reduced coordinate beyond [-1, 2]) is a damaged file.
+      const Vec3 s = hinv * c.grains.x[i];
+      if (!(s.minCoeff() >= -1.0 && s.maxCoeff() <= 2.0))
+        rd.fail("grain " + std::to_string(i) + ": position (" + Reader::to_string(c.grains.x[i][0]) + ", " +
+                Reader::to_string(c.grains.x[i][1]) + ", " + Reader::to_string(c.grains.x[i][2]) +
+                ") m lies far outside the cell (allowed: reduced coordinates in [-1, 2])");
       c.grains.v[i] = rd.vec("velocity");
       c.grains.w[i] = rd.vec("angular velocity");
       c.x_at_build_[i] = rd.vec("displacement since build");
@@ -226,6 +308,12 @@ void PeriodicCell::deserialize(const std::string &text, const std::string &filen
   rd.word("pairs");
   const long np  = rd.integer("number of pairs", 0, 1000000000);
   const long wet = rd.integer("bridge flag", 0, 1);
+  if (static_cast<std::size_t>(np) > text.size() / 16)
+    rd.fail("declares " + std::to_string(np) + " pairs, more than the file can hold (truncated?)");
+  // The force kernel of a wet scene reads one bridge per pair: the flags must agree.
+  if (wet != long(m.capillary))
+    rd.fail("bridge flag " + std::to_string(wet) + " contradicts the capillary flag " +
+            std::to_string(int(m.capillary)) + " of the material line");
   c.pairs_.resize(np);
   if (wet)
     c.bridges_.resize(np);
@@ -234,18 +322,29 @@ void PeriodicCell::deserialize(const std::string &text, const std::string &filen
       Pair &P  = c.pairs_[p];
       P.i      = rd.integer("pair grain i", 0, n - 1);
       P.j      = rd.integer("pair grain j", 0, n - 1);
+      if (P.i >= P.j) // the list holds each pair once, i < j
+        rd.fail("pair " + std::to_string(p) + ": grains " + std::to_string(P.i) + ", " + std::to_string(P.j) +
+                " (allowed: i < j)");
       P.shift  = rd.integer("pair image shift", 0, 26);
       P.state  = rd.integer("pair state", 0, 7);
-      P.gamma_n = rd.num("pair damping");
+      P.gamma_n = rd.num_in("pair damping", 0.0, huge, ">= 0 N s/m");
       P.u_t    = rd.vec("pair tangential spring");
       if (wet)
         {
-          c.bridges_[p].volume = rd.num("bridge volume");
+          c.bridges_[p].volume = rd.num_in("bridge volume", 0.0, huge, ">= 0 m^3");
           if (P.state & Pair::has_bridge)
-            c.refresh_bridge(p);
+            {
+              if (!(c.bridges_[p].volume > 0.0))
+                rd.fail("pair " + std::to_string(p) + " has a bridge of volume 0 (allowed: > 0 m^3)");
+              c.refresh_bridge(p);
+            }
         }
+      else if (P.state & Pair::has_bridge)
+        rd.fail("pair " + std::to_string(p) + " has a bridge in a dry cell");
     }
   rd.word("end");
+  if (!rd.at_end())
+    rd.fail("unexpected text after 'end' (two files concatenated?)");
   *this = std::move(c);
 }
 

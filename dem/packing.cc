@@ -2,7 +2,9 @@
 
 #include <Eigen/LU>
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -40,6 +42,62 @@ double Random::normal()
   const double u1 = 1.0 - uniform();
   const double u2 = uniform();
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * law::pi * u2);
+}
+
+namespace
+{
+/// The numbers of one line of a plain-text list, comment ('#') and blanks removed. Throws
+/// InputError naming the file, the line and the token when a token is not a finite number.
+std::vector<double> numbers_of_line(std::string line, const std::string &what, const std::string &name, int lineno)
+{
+  const auto hash = line.find('#');
+  if (hash != std::string::npos)
+    line.resize(hash);
+  std::istringstream ls(line);
+  std::vector<double> out;
+  std::string tok;
+  while (ls >> tok)
+    {
+      char *end = nullptr;
+      errno = 0;
+      const double v = std::strtod(tok.c_str(), &end);
+      if (end != tok.c_str() + tok.size() || !std::isfinite(v) || errno == ERANGE)
+        {
+          std::string shown = tok.size() > 40 ? tok.substr(0, 40) + "..." : tok;
+          for (char &ch : shown)
+            if (static_cast<unsigned char>(ch) < 0x20 || static_cast<unsigned char>(ch) >= 0x7f)
+              ch = '?';
+          throw InputError(what + " '" + name + "', line " + std::to_string(lineno) + ": '" + shown +
+                           "' is not a finite number");
+        }
+      out.push_back(v);
+    }
+  return out;
+}
+} // namespace
+
+std::vector<double> read_diameter_list(std::istream &is, const std::string &name)
+{
+  std::string line;
+  int lineno = 0;
+  std::vector<double> pool;
+  while (std::getline(is, line))
+    {
+      ++lineno;
+      const auto v = numbers_of_line(line, "diameter list", name, lineno);
+      if (v.empty())
+        continue;
+      if (v.size() != 1)
+        throw InputError("diameter list '" + name + "', line " + std::to_string(lineno) + ": " +
+                         std::to_string(v.size()) + " numbers, expected one diameter [m] per line");
+      if (!(v[0] > 0.0))
+        throw InputError("diameter list '" + name + "', line " + std::to_string(lineno) + ": diameter " +
+                         std::to_string(v[0]) + " m is not allowed (must be > 0 m)");
+      pool.push_back(v[0]);
+    }
+  if (pool.empty())
+    throw InputError("diameter list '" + name + "' holds no diameter");
+  return pool;
 }
 
 std::vector<double> sample_diameters(const SizeSpec &spec, std::size_t n, Random &rng)
@@ -85,26 +143,7 @@ std::vector<double> sample_diameters(const SizeSpec &spec, std::size_t n, Random
           std::ifstream is(spec.list_file);
           if (!is)
             throw InputError("diameter list '" + spec.list_file + "' cannot be opened");
-          std::string line;
-          int lineno = 0;
-          std::vector<double> pool;
-          while (std::getline(is, line))
-            {
-              ++lineno;
-              const auto hash = line.find('#');
-              if (hash != std::string::npos)
-                line.resize(hash);
-              std::istringstream ls(line);
-              double v;
-              if (!(ls >> v))
-                continue;
-              if (!(v > 0.0) || !std::isfinite(v))
-                throw InputError("diameter list '" + spec.list_file + "', line " + std::to_string(lineno) +
-                                 ": diameter " + std::to_string(v) + " must be a positive number [m]");
-              pool.push_back(v);
-            }
-          if (pool.empty())
-            throw InputError("diameter list '" + spec.list_file + "' holds no diameter");
+          const std::vector<double> pool = read_diameter_list(is, spec.list_file);
           for (std::size_t k = 0; k < n; ++k)
             d.push_back(pool[k % pool.size()]);
           break;
@@ -171,6 +210,8 @@ void make_gas(PeriodicCell &cell, const std::vector<double> &diameters, double d
                          std::to_string(d) + " m at initial solid fraction " + std::to_string(phi0) +
                          ": lower it");
     }
+  // Inserted in order of size at random places; numbered in space order for the pair loop.
+  cell.grains.sort_spatially(cell.h);
 }
 
 void write_sphere_list(const PeriodicCell &cell, const std::string &path)
@@ -193,6 +234,12 @@ void read_sphere_list(PeriodicCell &cell, const std::string &path, double densit
   std::ifstream is(path);
   if (!is)
     throw InputError("sphere list '" + path + "' cannot be opened");
+  read_sphere_list(cell, is, path, density);
+}
+
+void read_sphere_list(PeriodicCell &cell, std::istream &is, const std::string &path, double density)
+{
+  auto where = [&](int lineno) { return "sphere list '" + path + "', line " + std::to_string(lineno) + ": "; };
   Grains g;
   Mat3   h = Mat3::Zero();
   bool   have_cell = false;
@@ -202,45 +249,69 @@ void read_sphere_list(PeriodicCell &cell, const std::string &path, double densit
   while (std::getline(is, line))
     {
       ++lineno;
-      if (line.rfind("# cell", 0) == 0)
+      if (!line.empty() && line.back() == '\r') // written on Windows
+        line.pop_back();
+      if (line.rfind("# cell ", 0) == 0)
         {
-          std::istringstream ls(line.substr(6));
+          const auto v = numbers_of_line(line.substr(6), "sphere list", path, lineno);
+          if (v.size() != 9)
+            throw InputError(where(lineno) + "'# cell' has " + std::to_string(v.size()) +
+                             " numbers, expected 9 (the cell matrix, row by row, m)");
           for (int a = 0; a < 3; ++a)
             for (int b = 0; b < 3; ++b)
-              if (!(ls >> h(a, b)))
-                throw InputError("sphere list '" + path + "', line " + std::to_string(lineno) +
-                                 ": '# cell' needs 9 numbers (the cell matrix, row by row, m)");
+              h(a, b) = v[3 * a + b];
+          // The inverse is stored before the test: `h.inverse().allFinite()` as one expression
+          // returns false for a plain diagonal matrix with GCC 12, Eigen 3.4 and -march=native.
+          const double det = h.determinant();
+          const Mat3   inv = h.inverse();
+          if (!(det != 0.0) || !std::isfinite(det) || !inv.allFinite())
+            throw InputError(where(lineno) + "the cell matrix is singular or too large (allowed: an "
+                             "invertible matrix of finite numbers, m)");
           have_cell = true;
           continue;
         }
-      const auto hash = line.find('#');
-      if (hash != std::string::npos)
-        line.resize(hash);
-      std::istringstream ls(line);
-      Vec3   x;
-      double r;
-      if (!(ls >> x[0]))
+      const auto v = numbers_of_line(line, "sphere list", path, lineno);
+      if (v.empty())
         continue;
-      if (!(ls >> x[1] >> x[2] >> r))
-        throw InputError("sphere list '" + path + "', line " + std::to_string(lineno) +
-                         ": expected 4 numbers 'x y z r' [m]");
-      if (!(r > 0.0) || !x.allFinite() || !std::isfinite(r))
-        throw InputError("sphere list '" + path + "', line " + std::to_string(lineno) +
-                         ": radius " + std::to_string(r) + " must be positive and finite");
+      if (v.size() != 4)
+        throw InputError(where(lineno) + std::to_string(v.size()) + " numbers, expected 4: 'x y z r' [m]");
+      const Vec3   x(v[0], v[1], v[2]);
+      const double r = v[3];
+      if (!(r > 0.0))
+        throw InputError(where(lineno) + "radius r = " + std::to_string(r) + " m is not allowed (must be > 0 m)");
       g.add(x, r, density);
+      // A radius so small or so large that mass or inertia leave the range of doubles would
+      // turn the first force into inf or NaN.
+      if (!std::isfinite(g.inv_m.back()) || !std::isfinite(g.inv_inertia.back()) || !(g.inv_inertia.back() > 0.0))
+        throw InputError(where(lineno) + "radius r = " + std::to_string(r) +
+                         " m gives a mass that is not a finite positive number at density " + std::to_string(density) +
+                         " kg/m^3");
       lo = lo.cwiseMin(x - Vec3::Constant(r));
       hi = hi.cwiseMax(x + Vec3::Constant(r));
     }
   if (g.size() < 2)
-    throw InputError("sphere list '" + path + "' holds fewer than 2 spheres");
+    throw InputError("sphere list '" + path + "' holds " + std::to_string(g.size()) +
+                     " sphere(s); a periodic cell needs at least 2 lines 'x y z r'");
   if (!have_cell)
     {
       h = (hi - lo).asDiagonal();
       for (auto &x : g.x)
         x -= lo;
+      if (!h.allFinite() || !(std::abs(h.determinant()) > 0.0) || !std::isfinite(h.determinant()))
+        throw InputError("sphere list '" + path + "': the bounding box of the spheres is not a usable cell");
     }
-  if (!(std::abs(h.determinant()) > 0.0))
-    throw InputError("sphere list '" + path + "': the cell matrix is singular");
+  else
+    {
+      // Far outside the given cell (beyond one cell width) is a damaged file or wrong units.
+      const Mat3 hinv = h.inverse();
+      for (std::size_t i = 0; i < g.size(); ++i)
+        {
+          const Vec3 s = hinv * g.x[i];
+          if (!(s.minCoeff() >= -1.0 && s.maxCoeff() <= 2.0))
+            throw InputError("sphere list '" + path + "': sphere " + std::to_string(i + 1) +
+                             " lies more than one cell width outside the '# cell' matrix");
+        }
+    }
   cell.grains = std::move(g);
   cell.h      = h;
 }

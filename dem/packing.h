@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,11 @@ void write_sphere_list(const PeriodicCell &cell, const std::string &path);
 /// Reads a sphere list into grains of the given density; the cell matrix comes from a
 /// "# cell h00 h01 ... h22" line or else from the bounding box. Throws InputError.
 void read_sphere_list(PeriodicCell &cell, const std::string &path, double density);
+/// The same from a stream; `name` labels the messages. Every non-blank, non-comment line must
+/// be exactly 4 finite numbers with r > 0; anything else is refused with its line number.
+void read_sphere_list(PeriodicCell &cell, std::istream &is, const std::string &name, double density);
+/// Diameters of a `list` size distribution, one per line, '#' comments; refused like above [m].
+std::vector<double> read_diameter_list(std::istream &is, const std::string &name);
 
 /// Number-mean diameter <D>, and s = <D>^3 / <D^3> (1 when monodisperse), of the grains.
 double mean_diameter(const Grains &g);

@@ -1,6 +1,7 @@
 #include "coupling/app/dem_parameters.h"
 
 #include <cmath>
+#include <sstream>
 
 #include "coupling/app/output.h"
 
@@ -39,7 +40,8 @@ void declare_dem_material(ParameterHandler &prm)
   declare(prm, "water density", "1000", Double(1e-300), "Liquid density rho_w [kg/m^3].");
   declare(prm, "water content", "0", Double(0.0, 1.0),
                     "Initial water content w = m_w / m_s [-] set after preparation (0 = dry, no "
-                    "capillary code runs). Pendular regime: w below ~0.05.");
+                    "capillary code runs). Pendular regime: w <= 0.05; above it a warning is printed "
+                    "(bridges merge into clusters the pairwise law does not describe).");
   prm.leave_subsection();
 }
 
@@ -88,6 +90,18 @@ void parse_dem_numerics(ParameterHandler &prm, dem::PeriodicCell &cell, dem::Pro
   if (program.time_step_factor > 0.5 && !program.force_time_step)
     throw dem::InputError("subsection 'Numerics': time step factor = " + std::to_string(program.time_step_factor) +
                           " is above the stable limit 0.5; set 'force time step = true' to run anyway");
+}
+
+std::string pendular_warning(double w, const std::string &where)
+{
+  if (!(w > pendular_limit))
+    return "";
+  std::ostringstream os;
+  os << where << " = " << w << " is above " << pendular_limit
+     << ", the end of the pendular regime: bridges merge into funicular clusters there, which the "
+        "pairwise capillary bridge law (Soulie, eq. 3) and its rupture distance (Lian, eq. 4) do not "
+        "describe; the run goes on, but its capillary forces are an extrapolation";
+  return os.str();
 }
 
 void declare_relax_criterion(ParameterHandler &prm)

@@ -67,13 +67,24 @@ void declare_stage(ParameterHandler &prm)
                     "(xx xy xz yx yy yz zx zy zz) [-].");
   declare(prm, "water content", "0.01", Double(0.0, 1.0),
                     "water: new water content w = m_water/m_grains [-]. The pendular regime ends "
-                    "near 0.05 (a warning is printed above it).");
+                    "at 0.05 (a warning is printed above it).");
   declare(prm, "friction", "-1", Double(-1.0),
                     "Grain friction coefficient from this stage on [-]; -1 keeps the current one.");
   declare(prm, "local damping", "0", Double(0.0, 0.99),
                     "Cundall non-viscous damping during the stage [-]. Not physical: use in relax "
                     "or water stages only; 0 while loading.");
   declare_relax_criterion(prm);
+}
+
+// Warnings of the run (stderr as they arise, and summary.json).
+std::vector<std::string> run_warnings;
+
+void warn(const std::string &message)
+{
+  if (message.empty())
+    return;
+  std::cerr << "meniscus: warning: " << message << '\n';
+  run_warnings.push_back(message);
 }
 
 dem::Stage parse_stage(ParameterHandler &prm, int index)
@@ -118,9 +129,15 @@ dem::Stage parse_stage(ParameterHandler &prm, int index)
         throw dem::InputError("subsection '" + where + "': a path stage needs 'path file'");
       s.increments = dem::read_increments(prm.get("path file"));
     }
-  if (s.kind == dem::StageKind::water && s.water_content > 0.05)
-    std::cerr << "meniscus: warning: " << where << ": water content " << s.water_content
-              << " is above ~0.05, beyond the pendular regime that the capillary bridge law assumes\n";
+  // Refused here rather than when the stage starts: a bad stage must not cost the outputs
+  // (history.csv) of an earlier run in the same directory.
+  if (s.kind == dem::StageKind::load && !(s.control.L.cwiseAbs().maxCoeff() > 0.0))
+    throw dem::InputError("subsection '" + where + "': velocity gradient = 0 is not allowed for a load stage "
+                          "(it needs a non-zero strain rate, 1/s)");
+  if (s.kind == dem::StageKind::load && !(s.strain_amount > 0.0))
+    throw dem::InputError("subsection '" + where + "': strain amount = 0 is not allowed for a load stage (must be > 0)");
+  if (s.kind == dem::StageKind::water)
+    warn(pendular_warning(s.water_content, "subsection '" + where + "', water content"));
   return s;
 }
 
@@ -174,6 +191,8 @@ int run(ParameterHandler &prm, const RunContext &)
   prm.enter_subsection("Material");
   const double w0 = prm.get_double("water content");
   prm.leave_subsection();
+  run_warnings.clear();
+  warn(pendular_warning(w0, "subsection 'Material', water content"));
   if (w0 > 0.0)
     {
       // Wetting right after preparation, relaxed at the preparation pressure.
@@ -228,7 +247,14 @@ int run(ParameterHandler &prm, const RunContext &)
       s.set("q_Pa", dem::deviatoric_stress(r.stress));
       s.set("stress_Pa_tension_positive", std::vector<double>(r.stress.data(), r.stress.data() + 9));
       s.set("strain", std::vector<double>(r.strain.data(), r.strain.data() + 9));
+      s.set("n_contacts", static_cast<long>(r.n_contacts));
+      s.set("n_bridges", static_cast<long>(r.n_bridges));
+      s.set("network_lost", r.network_lost);
       stages.push_back(s);
+      if (r.network_lost)
+        warn("stage '" + r.label + "' ended with no network of contacts and bridges spanning the cell (" +
+             std::to_string(r.n_contacts) + " contacts, " + std::to_string(r.n_bridges) +
+             " bridges left in separate clusters): it carries no macroscopic stress and has no stiffness");
       total_steps += r.steps;
     }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -246,6 +272,14 @@ int run(ParameterHandler &prm, const RunContext &)
   water.set("bridges_formed", static_cast<long>(cell.water.formed));
   water.set("bridges_ruptured", static_cast<long>(cell.water.ruptured));
   results.set("water", water);
+  std::vector<io::Json> warnings;
+  for (const auto &w : run_warnings)
+    {
+      io::Json j;
+      j.set("message", w);
+      warnings.push_back(j);
+    }
+  results.set("warnings", warnings);
   write_summary(dir, "rve", prm, wall, results);
   std::cout << "rve: " << program.stages.size() << " stages, " << total_steps << " time steps, "
             << cell.grains.size() << " grains, " << wall << " s\n"

@@ -12,6 +12,7 @@ function(meniscus_add_gtest name)
 endfunction()
 
 add_subdirectory(dem)
+add_subdirectory(robustness)
 if(MENISCUS_WITH_DEALII)
   add_subdirectory(cli)
   add_subdirectory(fem)

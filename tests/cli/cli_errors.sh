@@ -30,13 +30,67 @@ expect 2 "density" -- "$meniscus" rve "$(p inf.prm 'subsection Material\n  set d
 expect 2 "normal stiffness" -- "$meniscus" rve "$(p neg.prm 'subsection Material\n  set normal stiffness = -1e4\nend\n')"
 expect 2 "minimum diameter" -- "$meniscus" rve "$(p diam.prm 'subsection Packing\n  set minimum diameter = 0.003\nend\n')"
 expect 2 "time step factor" -- "$meniscus" rve "$(p dt.prm 'subsection Numerics\n  set time step factor = 0.8\nend\n')"
-expect 2 "cell file.*cannot be opened" -- "$meniscus" rve "$(p cell.prm "set output directory = $work/out\nsubsection Packing\n  set cell file = $work/none.cell\nend\n")"
-expect 2 "not a Meniscus cell file" -- "$meniscus" rve "$(p cell2.prm "set output directory = $work/out\nsubsection Packing\n  set cell file = $work/type.prm\nend\n")"
+expect 2 "cell file.*cannot be opened" -- "$meniscus" rve "$(p cell.prm "set output directory = $work/out\nset number of stages = 0\nsubsection Packing\n  set cell file = $work/none.cell\nend\n")"
+expect 2 "not a Meniscus cell file" -- "$meniscus" rve "$(p cell2.prm "set output directory = $work/out\nset number of stages = 0\nsubsection Packing\n  set cell file = $work/type.prm\nend\n")"
 expect 2 "Stage 1|strain path" -- "$meniscus" rve "$(p path.prm "set output directory = $work/out\nsubsection Packing\n  set number of grains = 20\nend\nsubsection Stage 1\n  set type = path\n  set path file = $work/nofile.csv\nend\n")"
 expect 2 "syntax|Line <1>" -- "$meniscus" rve "$(p syntax.prm 'this is not a parameter line\n')"
 # a failed run leaves an earlier summary intact
 mkdir -p "$work/keep" && echo '{"earlier": true}' > "$work/keep/summary.json"
-expect 2 "initial solid fraction|cannot insert" -- "$meniscus" rve "$(p keep.prm "set output directory = $work/keep\nsubsection Packing\n  set number of grains = 300\n  set initial solid fraction = 0.45\n  set minimum diameter = 0.001\n  set maximum diameter = 0.001\nend\n")"
+expect 2 "initial solid fraction|cannot insert" -- "$meniscus" rve "$(p keep.prm "set output directory = $work/keep\nset number of stages = 0\nsubsection Packing\n  set number of grains = 300\n  set initial solid fraction = 0.45\n  set minimum diameter = 0.001\n  set maximum diameter = 0.001\nend\n")"
 if ! grep -q earlier "$work/keep/summary.json"; then echo "FAIL: earlier summary.json overwritten"; fails=$((fails+1)); fi
+
+# --- Robustness campaign (issue 8): damaged input files, each refused with exit 2 and a message
+# naming the file, the line, the value and what is allowed; an earlier run's outputs in the
+# same output directory stay byte for byte what they were.
+earlier="$work/earlier"
+mkdir -p "$earlier"
+for f in summary.json history.csv final.cell final_spheres.txt; do echo "earlier $f" > "$earlier/$f"; done
+(cd "$earlier" && md5sum summary.json history.csv final.cell final_spheres.txt) > "$work/earlier.md5"
+small="set output directory = $earlier\nset progress = false\nsubsection Packing\n  set number of grains = 20\n"
+# A real cell file and sphere list to damage, from a tiny run of its own.
+good="$work/good"
+expect 0 "rve: " -- "$meniscus" rve "$(p good.prm "set output directory = $good\nset progress = false\nset number of stages = 0\nsubsection Packing\n  set number of grains = 20\nend\nsubsection Material\n  set water content = 0.01\nend\n")"
+cell="$good/final.cell"; spheres="$good/final_spheres.txt"
+nostage="set number of stages = 0\n"
+with_cell() { p "$1" "${nostage}${small}  set cell file = $2\nend\n"; }
+with_spheres() { p "$1" "${nostage}${small}  set sphere file = $2\nend\n"; }
+: > "$work/empty.cell"
+expect 2 "empty.cell.*line 1.*empty" -- "$meniscus" rve "$(with_cell c1.prm "$work/empty.cell")"
+head -n "$(( $(wc -l < "$cell") / 2 ))" "$cell" > "$work/truncated.cell"
+expect 2 "truncated.cell', line [0-9]+: .*(truncated|ends before)" -- "$meniscus" rve "$(with_cell c2.prm "$work/truncated.cell")"
+sed '8s/^[^ ]*/0x1.8p-4garbage/' "$cell" > "$work/corrupt.cell"
+expect 2 "corrupt.cell', line 8: cannot read radius from '0x1.8p-4garbage' \(allowed: a finite number\)" -- "$meniscus" rve "$(with_cell c3.prm "$work/corrupt.cell")"
+sed '9s/^[^ ]*/-0x1p-10/' "$cell" > "$work/negative.cell"
+expect 2 "negative.cell', line 9: grain 1: radius -0.0009765625 m .* must be positive" -- "$meniscus" rve "$(with_cell c4.prm "$work/negative.cell")"
+sed '1s/meniscus-cell 1/meniscus-cell 2/' "$cell" > "$work/v2.cell"
+expect 2 "v2.cell', line 1: format version 2 is not supported \(this build reads version 1\)" -- "$meniscus" rve "$(with_cell c5.prm "$work/v2.cell")"
+sed 's/^grains 20$/grains 2000000/' "$cell" > "$work/count.cell"
+expect 2 "count.cell', line 7: declares 2000000 grains, more than the file can hold" -- "$meniscus" rve "$(with_cell c6.prm "$work/count.cell")"
+{ cat "$cell"; cat "$cell"; } > "$work/twice.cell"
+expect 2 "twice.cell', line [0-9]+: unexpected text after 'end'" -- "$meniscus" rve "$(with_cell c7.prm "$work/twice.cell")"
+sed 's/^pairs \([0-9]*\) 1$/pairs \1 0/' "$cell" > "$work/flag.cell"
+expect 2 "flag.cell', line [0-9]+: bridge flag 0 contradicts the capillary flag 1" -- "$meniscus" rve "$(with_cell c8.prm "$work/flag.cell")"
+: > "$work/empty.txt"
+expect 2 "sphere list '.*empty.txt' holds 0 sphere" -- "$meniscus" rve "$(with_spheres s1.prm "$work/empty.txt")"
+head -n 5 "$spheres" > "$work/trunc.txt"; tail -n 1 "$spheres" | cut -d' ' -f1-2 >> "$work/trunc.txt"
+expect 2 "trunc.txt', line 6: 2 numbers, expected 4: 'x y z r'" -- "$meniscus" rve "$(with_spheres s2.prm "$work/trunc.txt")"
+sed '4s/ [^ ]*$/ 1e-3abc/' "$spheres" > "$work/corrupt.txt"
+expect 2 "corrupt.txt', line 4: '1e-3abc' is not a finite number" -- "$meniscus" rve "$(with_spheres s3.prm "$work/corrupt.txt")"
+sed '5s/ [^ ]*$/ -0.0007/' "$spheres" > "$work/negative.txt"
+expect 2 "negative.txt', line 5: radius r = -0.000700 m is not allowed \(must be > 0 m\)" -- "$meniscus" rve "$(with_spheres s4.prm "$work/negative.txt")"
+sed '1s/^# cell .*/# cell 0 0 0 0 0 0 0 0 0/' "$spheres" > "$work/singular.txt"
+expect 2 "singular.txt', line 1: the cell matrix is singular" -- "$meniscus" rve "$(with_spheres s5.prm "$work/singular.txt")"
+printf '0.001\nabc\n' > "$work/diameters.txt"
+expect 2 "diameter list '.*diameters.txt', line 2: 'abc' is not a finite number" -- "$meniscus" rve "$(p d1.prm "${nostage}${small}  set size distribution = list\n  set diameter file = $work/diameters.txt\nend\n")"
+printf '0 0.01 0 0 0 0 0 0 0\n0 1e30 0 0 0 0 0 0 0\n' > "$work/absurd.csv"
+expect 2 "absurd.csv', line 2: increment component 1000000000000000019884624838656.000000 is not allowed \(\|component\| <= 1" -- "$meniscus" rve "$(p path2.prm "${small}end\nsubsection Stage 1\n  set type = path\n  set path file = $work/absurd.csv\nend\n")"
+expect 2 "Stage 1': velocity gradient = 0 is not allowed for a load stage" -- "$meniscus" rve "$(p load0.prm "${small}end\nsubsection Stage 1\n  set type = load\nend\n")"
+if ! (cd "$earlier" && md5sum -c --quiet "$work/earlier.md5"); then echo "FAIL: an earlier output was overwritten by a refused run"; fails=$((fails+1)); fi
+# Water beyond the pendular range: a warning with the reason (the run goes on), also in summary.json.
+expect 0 "warning: subsection 'Material', water content = 0.08 is above 0.05, the end of the pendular regime: bridges merge" -- "$meniscus" rve "$(p wet.prm "set output directory = $work/wet\nset progress = false\nset number of stages = 0\nsubsection Packing\n  set number of grains = 20\nend\nsubsection Material\n  set water content = 0.08\nend\n")"
+grep -q '"message": "subsection .Material., water content = 0.08 is above 0.05' "$work/wet/summary.json" || { echo "FAIL: pendular warning missing from summary.json"; fails=$((fails+1)); }
+expect 0 "rve: " -- "$meniscus" rve "$(p dry_ok.prm "set output directory = $work/wet2\nset progress = false\nset number of stages = 0\nsubsection Packing\n  set number of grains = 20\nend\nsubsection Material\n  set water content = 0.05\nend\n")"
+if grep -q "pendular" "$work/wet2/summary.json"; then echo "FAIL: warning at w = 0.05, inside the pendular range"; fails=$((fails+1)); fi
+
 echo "$fails failure(s)"
 [ "$fails" = 0 ]

@@ -10,6 +10,7 @@
 // Usage: bench_dem_throughput OUT.json [sizes...]   (default sizes 1000 8000)
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -46,8 +47,18 @@ PeriodicCell prepared(std::size_t n)
 
 struct Figures
 {
-  double particle_steps_per_s, contacts_per_grain, bridges_per_grain, search_s, forces_s, integration_s, wall_s;
+  double particle_steps_per_s, contacts_per_grain, bridges_per_grain, search_s, forces_s, integration_s, wall_s,
+    cpu_s;
 };
+
+// Processor time of this process [s]: the machines are shared, and wall time then measures
+// the neighbours' load as much as ours. The figure of merit uses it; wall time is reported too.
+double cpu_seconds()
+{
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 Figures shear(PeriodicCell c, bool wet)
 {
@@ -67,7 +78,8 @@ Figures shear(PeriodicCell c, bool wet)
   c.compute_stiffness = false; // strain-driven: no servo needs it
   c.run(2000);
   c.times = PhaseTimes{};
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto   t0   = std::chrono::steady_clock::now();
+  const double cpu0 = cpu_seconds();
   const int steps = 10000;
   double contacts = 0, bridges = 0, list_pairs = 0;
   for (int k = 0; k < steps / 100; ++k)
@@ -78,10 +90,11 @@ Figures shear(PeriodicCell c, bool wet)
       bridges += c.n_bridges();
     }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double cpu  = cpu_seconds() - cpu0;
   const double n = c.grains.size();
   std::printf("#   list pairs per grain %.2f, rebuilds %ld\n", list_pairs / (steps / 100) / n, long(c.n_rebuilds()));
-  return {steps * n / wall, 2 * contacts / (steps / 100) / n, 2 * bridges / (steps / 100) / n,
-          c.times.search, c.times.forces, c.times.integration, wall};
+  return {steps * n / cpu, 2 * contacts / (steps / 100) / n, 2 * bridges / (steps / 100) / n,
+          c.times.search, c.times.forces, c.times.integration, wall, cpu};
 }
 } // namespace
 
@@ -128,12 +141,15 @@ int main(int argc, char **argv)
           j.set("time_split", split);
           j.set("timed_steps", 10000L);
           j.set("wall_s", f.wall_s);
+          j.set("cpu_s", f.cpu_s);
           rows.push_back(j);
         }
     }
   io::Json out;
   out.set("benchmark", "dem_throughput");
   out.set("scene", "periodic simple shear L_xy = 1/s, 1000/8000 spheres D in [1,2] mm, p0 = 1 kPa, k_n = 1e4 N/m, e = 0.5, dt = 0.1 sqrt(m_min/k_n); one core");
+  out.set("timing", "particle_steps_per_s = N * steps / processor time of the process (one thread); "
+                    "time_split from wall clocks inside the cell");
   out.set("targets", "1000 grains: dry >= 1.5e7, wet >= 1e7 particle-steps/s; no worse per grain at 8000");
   out.set("results", rows);
   io::write_file_atomically(argv[1], out.str() + "\n");

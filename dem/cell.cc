@@ -57,6 +57,40 @@ double Grains::mean_net_force() const
   return size() ? s / size() : 0.0;
 }
 
+void Grains::sort_spatially(const Mat3 &h)
+{
+  const std::size_t n = size();
+  if (n < 2)
+    return;
+  // About one grain per Morton bin; 10 bits per axis is far beyond any cell we run.
+  int bits = 1;
+  while (bits < 10 && (std::size_t(1) << (3 * bits)) < n)
+    ++bits;
+  const Mat3 hinv = h.inverse();
+  std::vector<std::pair<std::uint64_t, std::size_t>> key(n);
+  for (std::size_t i = 0; i < n; ++i)
+    {
+      const Vec3 s = hinv * x[i];
+      std::uint64_t code = 0;
+      for (int k = 0; k < 3; ++k)
+        {
+          const double frac = s[k] - std::floor(s[k]);
+          const auto   c    = static_cast<std::uint64_t>(std::min(frac * (1 << bits), (1 << bits) - 1.0));
+          for (int b = 0; b < bits; ++b)
+            code |= ((c >> b) & 1u) << (3 * b + k);
+        }
+      key[i] = {code, i};
+    }
+  std::sort(key.begin(), key.end());
+  auto permute = [&](auto &a) {
+    auto old = a;
+    for (std::size_t i = 0; i < n; ++i)
+      a[i] = old[key[i].second];
+  };
+  permute(x), permute(v), permute(w), permute(f), permute(t);
+  permute(r), permute(m), permute(inv_m), permute(inv_inertia);
+}
+
 void Grains::clear_motion()
 {
   std::fill(v.begin(), v.end(), Vec3::Zero());

@@ -1,0 +1,102 @@
+#!/usr/bin/python3
+"""Speed-against-error report of benchmarks/results/speed_vs_error.json.
+
+Writes, next to the JSON: speed_vs_error_<problem>.png (a Pareto chart per problem: wall time
+of one cell test against its error, every setting, the default marked, the Pareto front drawn)
+and speed_vs_error.md (the tables, the noise floor, which settings are on the front).
+Usage: report.py RESULTS.json OUTDIR
+"""
+import json
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def pareto(points):
+    """Indices of the points no other point beats in both wall time and error."""
+    front = []
+    for i, (t, e) in enumerate(points):
+        dominated = any(
+            (t2 <= t and e2 <= e) and (t2 < t or e2 < e) for j, (t2, e2) in enumerate(points) if j != i
+        )
+        if not dominated:
+            front.append(i)
+    return sorted(front, key=lambda i: points[i][0])
+
+
+def main():
+    data = json.load(open(sys.argv[1]))
+    outdir = sys.argv[2]
+    rows = data["results"]
+    problems = sorted({r["problem"] for r in rows}, key=lambda p: (p != "dry", p))
+    md = ["# Speed against error: the cell test", "", data["scene"] + ".", "",
+          "Error: " + data["error_definition"] + ". Every setting is the mean curve of three packings; "
+          "wall_s is the cost of one cell test on one core of this shared 2-core machine.", ""]
+    for prob in problems:
+        sel = [r for r in rows if r["problem"] == prob and r["knob"] not in ("reference", "noise_floor")]
+        floor = [r for r in rows if r["problem"] == prob and r["knob"] == "noise_floor"]
+        ref = [r for r in rows if r["problem"] == prob and r["knob"] == "reference"]
+        # Cell size is measured against another reference (the largest cell): it goes on the
+        # chart with its own marker, but the Pareto front is over the numerical knobs only.
+        numeric = [r for r in sel if r["knob"] != "particles_per_cell"]
+        pts = [(r["wall_s"], max(r["error"], 1e-4)) for r in numeric]
+        front = pareto(pts)
+        fig, ax = plt.subplots(figsize=(6.4, 4.6))
+        knobs = sorted({r["knob"] for r in sel})
+        markers = dict(zip(knobs, "osD^v<>p"))
+        for k in knobs:
+            ks = [r for r in sel if r["knob"] == k]
+            ax.scatter([r["wall_s"] for r in ks], [max(r["error"], 1e-4) for r in ks], marker=markers[k], label=k)
+            for r in ks:
+                if k != "default":
+                    ax.annotate("%g" % r["value"], (r["wall_s"], max(r["error"], 1e-4)), fontsize=7,
+                                xytext=(3, 3), textcoords="offset points")
+        ax.plot([pts[i][0] for i in front], [pts[i][1] for i in front], "k--", lw=0.8, label="Pareto front")
+        d = [r for r in sel if r["knob"] == "default"]
+        if d:
+            ax.scatter([d[0]["wall_s"]], [d[0]["error"]], s=160, facecolors="none", edgecolors="r", lw=2,
+                       label="default setting")
+        if floor:
+            ax.axhline(floor[0]["error"], color="gray", lw=1, ls=":", label="noise floor (3 packings)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time of one cell test [s]")
+        ax.set_ylabel("relative L2 error of tau(gamma) [-]")
+        ax.set_title("simple shear at 300 Pa, %s" % prob)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        png = "speed_vs_error_%s.png" % prob
+        fig.savefig(os.path.join(outdir, png), dpi=120)
+        plt.close(fig)
+
+        md += ["## %s" % prob, "", "![%s](%s)" % (prob, png), ""]
+        if ref:
+            md.append("Reference: peak tau %.1f Pa, residual tau %.1f Pa, %.1f s per cell test." %
+                      (ref[0]["peak_tau_Pa"], ref[0]["residual_tau_Pa"], ref[0]["wall_s"]))
+        if floor:
+            md.append("Noise floor (default setting, three other packings, against the default's three): "
+                      "L2 %.3f, peak %.3f, residual %.3f." %
+                      (floor[0]["error"], floor[0]["error_peak"], floor[0]["error_residual"]))
+        md += ["", "| knob | value | wall_s | L2 error | peak error | residual error | peak tau [Pa] | Pareto |",
+               "|---|---|---|---|---|---|---|---|"]
+        on_front = {id(numeric[i]) for i in front}
+        for r in sel:
+            md.append("| %s%s | %g | %.2f | %.3f | %.3f | %.3f | %.1f | %s |" % (
+                r["knob"], " (default value)" if r["default"] and r["knob"] != "default" else "", r["value"], r["wall_s"], r["error"],
+                r["error_peak"], r["error_residual"], r["peak_tau_Pa"],
+                "yes" if id(r) in on_front else ("(vs largest cell)" if r["knob"] == "particles_per_cell" else "")))
+        md.append("")
+    path = os.path.join(outdir, "speed_vs_error.md")
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(md) + "\n")
+    os.replace(tmp, path)
+    print("wrote", path)
+
+
+if __name__ == "__main__":
+    main()

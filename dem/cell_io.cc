@@ -305,6 +305,21 @@ void PeriodicCell::deserialize(const std::string &text, const std::string &filen
       c.grains.w[i] = rd.vec("angular velocity");
       c.x_at_build_[i] = rd.vec("displacement since build");
     }
+  {
+    // A cell more than a million largest diameters high is not a packing, and its search bin
+    // count would overflow an int (found by fuzz/fuzz_cell_state).
+    double r_max = 0.0;
+    for (double r : c.grains.r)
+      r_max = std::max(r_max, r);
+    const double vol = std::abs(c.h.determinant());
+    for (int k = 0; k < 3; ++k)
+      {
+        const double height = vol / c.h.col((k + 1) % 3).cross(c.h.col((k + 2) % 3)).norm();
+        if (!(height <= 1e6 * 2.0 * r_max))
+          rd.fail("the cell is " + Reader::to_string(height) + " m high along lattice vector " + std::to_string(k) +
+                  ", more than 1e6 times the largest diameter " + Reader::to_string(2.0 * r_max) + " m");
+      }
+  }
   rd.word("pairs");
   const long np  = rd.integer("number of pairs", 0, 1000000000);
   const long wet = rd.integer("bridge flag", 0, 1);

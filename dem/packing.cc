@@ -312,6 +312,21 @@ void read_sphere_list(PeriodicCell &cell, std::istream &is, const std::string &p
                              " lies more than one cell width outside the '# cell' matrix");
         }
     }
+  // A cell more than a million largest diameters high holds no packing (a few grains lost in
+  // a near-empty box: wrong units or a damaged file), and its neighbour-search bin count would
+  // overflow an int (found by fuzz/fuzz_sphere_list).
+  double r_max = 0.0;
+  for (double r : g.r)
+    r_max = std::max(r_max, r);
+  const double vol = std::abs(h.determinant());
+  for (int k = 0; k < 3; ++k)
+    {
+      const double height = vol / h.col((k + 1) % 3).cross(h.col((k + 2) % 3)).norm();
+      if (!(height <= 1e6 * 2.0 * r_max))
+        throw InputError("sphere list '" + path + "': the cell is " + std::to_string(height) +
+                         " m high along lattice vector " + std::to_string(k) + ", more than 1e6 times the largest "
+                         "diameter " + std::to_string(2.0 * r_max) + " m (wrong units?)");
+    }
   cell.grains = std::move(g);
   cell.h      = h;
 }

@@ -535,7 +535,7 @@ void check_large_shear(double gamma_total, double strain_per_step, int check_eve
   std::cout << "gamma " << 2.0 * c.strain(0, 1) << " checks " << checks << " reductions " << reductions << " rebuilds " << c.n_rebuilds() - rebuilds0
             << " bridges " << c.n_bridges() << " p " << mean_pressure(c.stress()) << "\n";
   EXPECT_GT(2.0 * c.strain(0, 1), gamma_total * 0.999); // engineering shear strain, L_xy only
-  EXPECT_GT(c.n_rebuilds() - rebuilds0, 100);
+  EXPECT_GT(c.n_rebuilds() - rebuilds0 - checks, 100); // automatic rebuilds, the explicit ones apart
   EXPECT_GT(reductions, 0); // the history transfer across a change of basis was exercised
   EXPECT_LT(std::abs(c.water_in_bridges() + c.water.free - total), 1e-12 * total);
 }

@@ -2,6 +2,8 @@
 # Installs what is missing, builds, and runs the test suite; exits non-zero on any failure.
 #   ./test.sh             all tests but the `long` label when CI=true, all tests otherwise
 #   ./test.sh --sanitize  the same under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/)
+# Then (not with --sanitize) the libFuzzer targets of our readers run for MENISCUS_FUZZ_SECONDS
+# (15 by default) each when clang is installed (fuzz/run.sh, build-fuzz/); MENISCUS_FUZZ=0 skips.
 set -euo pipefail
 cd "$(dirname "$0")"
 if [ "${1:-}" = "--sanitize" ]; then
@@ -18,5 +20,7 @@ exclude=()
 if [ "${CI:-}" = "true" ]; then
   exclude=(-LE long)
 fi
-cd "$build_dir"
-ctest --output-on-failure -j "$(nproc)" "${exclude[@]}"
+(cd "$build_dir" && ctest --output-on-failure -j "$(nproc)" "${exclude[@]}")
+if [ "${1:-}" != "--sanitize" ] && [ "${MENISCUS_FUZZ:-1}" != 0 ]; then
+  fuzz/run.sh "${MENISCUS_FUZZ_SECONDS:-15}"
+fi

@@ -5,8 +5,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# clang and libclang-rt-14-dev (libFuzzer, a Recommends that --no-install-recommends skips):
+# the fuzzing step of ./test.sh (fuzz/run.sh).
 packages=(cmake make g++ git libdeal.ii-dev libeigen3-dev libgtest-dev openmpi-bin libopenmpi-dev
-          ccache python3-matplotlib)
+          ccache python3-matplotlib clang libclang-rt-14-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

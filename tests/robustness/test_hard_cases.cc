@@ -485,6 +485,17 @@ TEST(HardCasesLong, DryThousandCyclesDissipateAndDoNotDrift) { check_dry_cycles(
 // i.e. in contact or within a bridge's reach) must be in the current list.
 namespace
 {
+/// True when rebuild_neighbours() would change the lattice basis (a column has a component
+/// along another of more than half that column's length).
+bool reduction_pending(const Mat3 &h)
+{
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      if (a != b && std::round(h.col(a).dot(h.col(b)) / h.col(b).squaredNorm()) != 0.0)
+        return true;
+  return false;
+}
+
 void check_large_shear(double gamma_total, double strain_per_step, int check_every)
 {
   PeriodicCell c = wet_packing();
@@ -504,25 +515,20 @@ void check_large_shear(double gamma_total, double strain_per_step, int check_eve
     {
       apply_control(c, ctl);
       c.run(1);
-      if (k % check_every == check_every - 1)
+      if (reduction_pending(c.h))
         {
-          ASSERT_TRUE(all_finite(c)) << "step " << k;
-          const auto bf = brute_force_close_pairs(c, 2, c.interaction_range());
-          const int m = missing_from_list(c, bf);
-          missing += m;
-          ++checks;
-          ASSERT_EQ(m, 0) << "step " << k << ", shear strain " << c.strain(0, 1) * 2.0;
-          // A rebuild (with its lattice reduction whenever the cell has sheared by more than
-          // half a period since the last) changes nothing physical: every bridge keeps its
-          // water and every tangential spring its stretch. Histories move by key (i, j, n').
+          // The next rebuild will change the lattice basis (the cell has sheared by half a
+          // period since the last change). Do it now, explicitly, and check that it changes
+          // nothing physical: every bridge keeps its water and every tangential spring its
+          // stretch, the histories having moved by key (i, j, n') to the new basis.
           std::int64_t bridges_before = 0;
           for (const auto &P : c.pairs())
             bridges_before += (P.state & Pair::has_bridge) != 0;
-          const double water_before = c.water_in_bridges();
+          const double water_before  = c.water_in_bridges();
           const double spring_before = c.elastic_energy();
-          const Mat3 h_before = c.h;
           c.rebuild_neighbours();
-          reductions += (c.h - h_before).norm() > 1e-9 * h_before.norm();
+          ++reductions;
+          ASSERT_FALSE(reduction_pending(c.h));
           std::int64_t bridges_after = 0;
           for (const auto &P : c.pairs())
             bridges_after += (P.state & Pair::has_bridge) != 0;
@@ -531,12 +537,23 @@ void check_large_shear(double gamma_total, double strain_per_step, int check_eve
           ASSERT_NEAR(c.water_in_bridges(), water_before, 1e-12 * water_before) << "step " << k;
           ASSERT_NEAR(c.elastic_energy(), spring_before, 1e-6 * spring_before) << "step " << k;
         }
+      if (k % check_every == check_every - 1)
+        {
+          ASSERT_TRUE(all_finite(c)) << "step " << k;
+          const auto bf = brute_force_close_pairs(c, 2, c.interaction_range());
+          const int m = missing_from_list(c, bf);
+          missing += m;
+          ++checks;
+          ASSERT_EQ(m, 0) << "step " << k << ", shear strain " << c.strain(0, 1) * 2.0;
+
+        }
     }
   std::cout << "gamma " << 2.0 * c.strain(0, 1) << " checks " << checks << " reductions " << reductions << " rebuilds " << c.n_rebuilds() - rebuilds0
             << " bridges " << c.n_bridges() << " p " << mean_pressure(c.stress()) << "\n";
   EXPECT_GT(2.0 * c.strain(0, 1), gamma_total * 0.999); // engineering shear strain, L_xy only
-  EXPECT_GT(c.n_rebuilds() - rebuilds0 - checks, 100); // automatic rebuilds, the explicit ones apart
-  EXPECT_GT(reductions, 0); // the history transfer across a change of basis was exercised
+  EXPECT_GT(c.n_rebuilds() - rebuilds0 - reductions, 100); // automatic rebuilds, the explicit ones apart
+  // One change of basis per unit of shear strain: every one exercised the history transfer.
+  EXPECT_GE(reductions, static_cast<int>(gamma_total) - 1);
   EXPECT_LT(std::abs(c.water_in_bridges() + c.water.free - total), 1e-12 * total);
 }
 } // namespace

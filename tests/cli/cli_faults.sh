@@ -40,11 +40,13 @@ expect 2 "output directory = '/proc/meniscus_out' cannot be created" -- "$menisc
 
 # 3. Not writable: the earlier outputs belong to root (mode 755) and the run is unprivileged.
 #    (Tests run as root, for whom permission bits do not block writes.)
-if command -v setpriv >/dev/null && [ "$(id -u)" = 0 ] && id nobody >/dev/null 2>&1; then
-  expect 2 "output directory = '$out' is not writable" -- setpriv --reuid=nobody --regid=nogroup --clear-groups "$meniscus" rve "$(run_in "$out" c.prm)"
+as_nobody=(setpriv --reuid=nobody --regid=nogroup --clear-groups)
+if command -v setpriv >/dev/null && [ "$(id -u)" = 0 ] && id nobody >/dev/null 2>&1 \
+   && "${as_nobody[@]}" "$meniscus" --version >/dev/null 2>&1; then
+  expect 2 "output directory = '$out' is not writable" -- "${as_nobody[@]}" "$meniscus" rve "$(run_in "$out" c.prm)"
   intact "$out" out
 else
-  echo "skip: read-only directory case (needs root and setpriv)"
+  echo "skip: read-only directory case (needs root, setpriv, and a build that user nobody can run)"
 fi
 
 # 4. A write fails in the middle of the run, as on a full disk: once the run has written its
@@ -66,7 +68,10 @@ if command -v prlimit >/dev/null; then
     [ "$(stat -c %i "$mid/history.csv" 2>/dev/null)" != "$inode" ] && break
     sleep 0.05
   done
-  prlimit --pid "$pid" --fsize=$(( $(stat -c %s "$mid/history.csv") + 4096 ))
+  if ! prlimit --pid "$pid" --fsize=$(( $(stat -c %s "$mid/history.csv") + 4096 )); then
+    wait "$pid"
+    echo "FAIL: prlimit could not lower the file-size limit of the run"; fails=$((fails+1))
+  fi
   wait "$pid"; rc=$?
   if [ "$rc" != 1 ] || ! grep -qE "run failed: writing '$mid/history.csv' failed \(disk full\?\); the previous file is intact" "$work/mid.log"; then
     echo "FAIL (exit $rc, want 1 and a message naming history.csv): failing write in the middle of the run"; cat "$work/mid.log"; fails=$((fails+1))

@@ -37,7 +37,9 @@ def main():
           "Error: " + data["error_definition"] + ". Every setting is the mean curve of three packings; "
           "wall_s is the cost of one cell test on one core of this shared 2-core machine.", ""]
     for prob in problems:
-        sel = [r for r in rows if r["problem"] == prob and r["knob"] not in ("reference", "noise_floor")]
+        # A point that is its own reference (the largest cell) has error 0 by definition.
+        sel = [r for r in rows if r["problem"] == prob and r["knob"] not in ("reference", "noise_floor")
+               and r["error"] > 0.0]
         floor = [r for r in rows if r["problem"] == prob and r["knob"] == "noise_floor"]
         ref = [r for r in rows if r["problem"] == prob and r["knob"] == "reference"]
         # Cell size is measured against another reference (the largest cell): it goes on the

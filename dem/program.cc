@@ -245,10 +245,22 @@ void ProgramRunner::prepare(const Stage &s, StageReport &r)
 {
   const PrepareSpec &ps = s.prepare;
   const double friction = cell_.material.friction;
+  // A cell read from a file that is too thin for its own grains is bad input (exit code 2),
+  // named with its file, not a failure of the run.
+  auto initialize_from = [this](const std::string &what) {
+    try
+      {
+        cell_.initialize();
+      }
+    catch (const RunError &e)
+      {
+        throw InputError(what + ": " + e.what());
+      }
+  };
   if (!ps.cell_file.empty())
     {
       cell_.load(ps.cell_file);
-      cell_.initialize();
+      initialize_from("cell file '" + ps.cell_file + "'");
       d_mean_ = mean_diameter(cell_.grains);
       return;
     }
@@ -261,7 +273,10 @@ void ProgramRunner::prepare(const Stage &s, StageReport &r)
       make_gas(cell_, d, cell_.material.density, ps.initial_solid_fraction, rng);
     }
   cell_.set_time_step_factor(program_.time_step_factor, program_.force_time_step);
-  cell_.initialize();
+  if (!ps.sphere_file.empty())
+    initialize_from("sphere list '" + ps.sphere_file + "'");
+  else
+    cell_.initialize();
   d_mean_ = mean_diameter(cell_.grains);
   cell_.material.friction = ps.friction;
   cell_.local_damping     = s.local_damping;

@@ -47,11 +47,88 @@ DemMaterialPoint::DemMaterialPoint(std::shared_ptr<const DemPointSettings> setti
   committed_response_.tangent = dem::network_stiffness(committed_);
 }
 
+namespace
+{
+double largest_strain_difference(const dem::Mat3 &a, const dem::Mat3 &b)
+{
+  const dem::Mat3 d = a - b;
+  return (0.5 * (d + d.transpose())).cwiseAbs().maxCoeff();
+}
+} // namespace
+
 fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
 {
+  const dem::Mat3 h = to_eigen(H);
+  const auto answer = [this]() -> fem::MaterialResponse {
+    return {to_symmetric_tensor(trial_response_.stress), to_symmetric_tensor(trial_response_.tangent)};
+  };
+  if (settings_->reuse_unchanged_increment)
+    {
+      // Bitwise comparison on purpose: only an identical increment has an identical answer.
+      const bool same_as_trial = trial_ok_ && !trial_approximate_ && h == trial_H_;
+      if (same_as_trial)
+        {
+          ++n_reused_;
+          ++dem_update_stats().reused;
+          return answer();
+        }
+      if (h.isZero(0.0))
+        {
+          trial_response_     = committed_response_;
+          trial_alpha_        = committed_alpha_;
+          trial_wall_         = 0.0;
+          trial_H_            = h;
+          trial_ok_           = true;
+          trial_is_committed_ = true;
+          trial_approximate_  = false;
+          ++n_reused_;
+          ++dem_update_stats().reused;
+          return answer();
+        }
+    }
+  if (settings_->reuse_unchanged_increment && exact_ok_ && h == exact_H_)
+    {
+      // Back to the increment of the last DEM answer (a re-check after tangent answers).
+      trial_response_     = exact_response_;
+      trial_alpha_        = exact_alpha_;
+      trial_H_            = h;
+      trial_ok_           = true;
+      trial_is_committed_ = false;
+      trial_approximate_  = false;
+      ++n_reused_;
+      ++dem_update_stats().reused;
+      return answer();
+    }
+  if (settings_->tangent_answer_tolerance > 0.0 && !exact_only_ && exact_ok_ &&
+      largest_strain_difference(h, exact_H_) <= settings_->tangent_answer_tolerance)
+    {
+      // sigma_a + C_a : sym(H - H_a), Voigt with tensor shear strains counted twice.
+      const dem::Mat3 d  = h - exact_H_;
+      const dem::Mat3 de = 0.5 * (d + d.transpose());
+      Eigen::Matrix<double, 6, 1> e;
+      for (int p = 0; p < 6; ++p)
+        e[p] = de(dem::voigt_i[p], dem::voigt_j[p]) * (p < 3 ? 1.0 : 2.0);
+      const Eigen::Matrix<double, 6, 1> ds = exact_response_.tangent * e;
+      trial_response_ = exact_response_;
+      for (int p = 0; p < 6; ++p)
+        {
+          trial_response_.stress(dem::voigt_i[p], dem::voigt_j[p]) += ds[p];
+          if (p >= 3)
+            trial_response_.stress(dem::voigt_j[p], dem::voigt_i[p]) += ds[p];
+        }
+      trial_response_.steps = 0;
+      trial_alpha_          = exact_alpha_;
+      trial_H_              = h;
+      trial_ok_             = true;
+      trial_is_committed_   = false;
+      trial_approximate_    = true;
+      ++n_tangent_answers_;
+      ++dem_update_stats().tangent_answers;
+      return answer();
+    }
+
   const auto t0 = std::chrono::steady_clock::now();
   trial_ = committed_;
-  const dem::Mat3 h = to_eigen(H);
   trial_response_ = dem::apply_increment(trial_, h, settings_->homogenization);
   if (settings_->tangent == TangentKind::perturbation && !trial_response_.fallback)
     {
@@ -72,6 +149,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
         }
       trial_response_.tangent = C;
     }
+  trial_alpha_ = committed_alpha_;
   if (settings_->tangent == TangentKind::scaled_network && !trial_response_.fallback)
     {
       const dem::Mat3 de = 0.5 * (h + h.transpose());
@@ -86,31 +164,55 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       const Eigen::Matrix<double, 6, 1> w = (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 2, 2, 2).finished();
       const double predicted = e.cwiseProduct(w).dot(trial_response_.tangent * e);
       const double measured  = e.cwiseProduct(w).dot(ds);
-      trial_alpha_ = committed_alpha_;
       // Below ~1e-7 strain the measured change is DEM noise: keep the committed ratio.
       if (e.norm() > 1e-7 && predicted > 0.0)
         trial_alpha_ = std::clamp(measured / predicted, 0.02, 1.0);
       trial_response_.tangent *= trial_alpha_;
     }
-  trial_ok_   = true;
+  trial_ok_           = true;
+  trial_is_committed_ = false;
+  trial_approximate_  = false;
+  trial_H_            = h;
   trial_wall_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  step_dem_wall_ += trial_wall_;
+  ++n_dem_runs_;
+  if (settings_->tangent_answer_tolerance > 0.0)
+    {
+      exact_H_        = h;
+      exact_response_ = trial_response_;
+      exact_alpha_    = trial_alpha_;
+      exact_ok_       = true;
+    }
   dem_update_stats().wall_s.push_back(trial_wall_);
   dem_update_stats().steps.push_back(static_cast<double>(trial_response_.steps));
-  return {to_symmetric_tensor(trial_response_.stress), to_symmetric_tensor(trial_response_.tangent)};
+  return answer();
 }
 
 void DemMaterialPoint::commit()
 {
+  committed_cost_ = step_dem_wall_;
+  step_dem_wall_  = 0.0;
+  exact_ok_       = false;
   if (!trial_ok_)
     return; // nothing tried since the last commit: the state stays
+  if (trial_approximate_)
+    throw std::logic_error("DEM material point: commit() of an answer from the tangent; the problem "
+                           "must re-assemble with set_exact(true) before committing");
+  trial_ok_ = false;
+  if (trial_is_committed_)
+    return; // the zero increment reused the committed state
   committed_          = std::move(trial_);
   committed_response_ = trial_response_;
   committed_wall_     = trial_wall_;
   committed_alpha_    = trial_alpha_;
-  trial_ok_           = false;
 }
 
-void DemMaterialPoint::rollback() { trial_ok_ = false; }
+void DemMaterialPoint::rollback()
+{
+  // The work of an abandoned step is still work this point costs: step_dem_wall_ keeps it.
+  trial_ok_ = false;
+  exact_ok_ = false;
+}
 
 fem::SymmetricTensor<2, 3> DemMaterialPoint::stress() const
 {
@@ -123,6 +225,21 @@ void DemMaterialPoint::pack(std::vector<char> &buffer) const
   fem::pack_value(buffer, static_cast<std::uint64_t>(s.size()));
   buffer.insert(buffer.end(), s.begin(), s.end());
   fem::pack_value(buffer, committed_alpha_); // the secant ratio steers the next tangent
+  // The measured cost travels with the cell (load balancing after a migration or a restart)
+  // and the counters keep the output fields continuous.
+  // The committed answer itself (stress, tangent as returned, i.e. scaled or fallback): the
+  // first assembly of the next step reuses it, so a restored point must hold the same bits.
+  fem::pack_value(buffer, committed_response_.stress);
+  fem::pack_value(buffer, committed_response_.tangent);
+  fem::pack_value(buffer, committed_response_.fallback);
+  fem::pack_value(buffer, committed_response_.steps);
+  fem::pack_value(buffer, committed_response_.relax_steps);
+  fem::pack_value(buffer, committed_response_.relaxed);
+  fem::pack_value(buffer, committed_wall_);
+  fem::pack_value(buffer, committed_cost_);
+  fem::pack_value(buffer, n_dem_runs_);
+  fem::pack_value(buffer, n_reused_);
+  fem::pack_value(buffer, n_tangent_answers_);
 }
 
 void DemMaterialPoint::unpack(const std::vector<char> &buffer, std::size_t &position)
@@ -134,22 +251,33 @@ void DemMaterialPoint::unpack(const std::vector<char> &buffer, std::size_t &posi
   committed_.deserialize(std::string(buffer.begin() + position, buffer.begin() + position + n), "checkpoint");
   position += n;
   fem::unpack_value(buffer, position, committed_alpha_);
-  committed_response_.stress  = 0.5 * (committed_.stress() + committed_.stress().transpose());
-  committed_response_.tangent = dem::network_stiffness(committed_);
+  fem::unpack_value(buffer, position, committed_response_.stress);
+  fem::unpack_value(buffer, position, committed_response_.tangent);
+  fem::unpack_value(buffer, position, committed_response_.fallback);
+  fem::unpack_value(buffer, position, committed_response_.steps);
+  fem::unpack_value(buffer, position, committed_response_.relax_steps);
+  fem::unpack_value(buffer, position, committed_response_.relaxed);
+  fem::unpack_value(buffer, position, committed_wall_);
+  fem::unpack_value(buffer, position, committed_cost_);
+  fem::unpack_value(buffer, position, n_dem_runs_);
+  fem::unpack_value(buffer, position, n_reused_);
+  fem::unpack_value(buffer, position, n_tangent_answers_);
+  step_dem_wall_ = 0.0;
+  exact_ok_      = false;
   trial_ok_ = false;
 }
 
 double DemMaterialPoint::cost() const
 {
-  const auto &r = last_response();
-  return static_cast<double>(committed_.grains.size()) * std::max<std::int64_t>(r.steps, 1);
+  return committed_cost_;
 }
 
 std::vector<std::string> DemMaterialPoint::field_names() const
 {
   return {"solid_fraction [-]", "coordination [-]", "liquid_bonds_per_grain [-]", "n_bridges [-]",
           "capillary_share_of_p [-]", "fabric_anisotropy [-]", "dem_steps [-]", "update_wall_time [s]",
-          "fallback_tangent [-]"};
+          "fallback_tangent [-]", "dem_runs [-]", "reused_answers [-]", "tangent_answers [-]",
+          "step_dem_wall_time [s]"};
 }
 
 std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, const dem::HomogenizedResponse &r,
@@ -159,13 +287,14 @@ std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, cons
   const double p = dem::mean_pressure(c.stress());
   return {c.solid_fraction(), 2.0 * c.n_contacts() / n, 2.0 * c.n_bridges() / n, double(c.n_bridges()),
           std::abs(p) > 0 ? dem::mean_pressure(c.stress_capillary()) / p : 0.0, dem::fabric_anisotropy(c),
-          double(r.steps), wall, r.fallback ? 1.0 : 0.0};
+          double(r.steps), wall, r.fallback ? 1.0 : 0.0, n_dem_runs_, n_reused_, n_tangent_answers_,
+          committed_cost_};
 }
 
 std::vector<double> DemMaterialPoint::field_values() const
 {
-  return trial_ok_ ? fields_of(trial_, trial_response_, trial_wall_)
-                   : fields_of(committed_, committed_response_, committed_wall_);
+  return trial_ok_ && !trial_is_committed_ ? fields_of(trial_, trial_response_, trial_wall_)
+                                           : fields_of(committed_, committed_response_, committed_wall_);
 }
 
 std::unique_ptr<fem::MaterialPoint> DemMaterialPoint::clone() const

@@ -27,6 +27,20 @@ struct DemPointSettings
   dem::HomogenizationSettings homogenization;
   TangentKind tangent = TangentKind::network;
   double perturbation = 1e-5; ///< strain of each finite-difference run [-]
+  /// Exact shortcut (default on): an update whose increment equals, bit for bit, the increment
+  /// of the answer the point holds returns that answer without running the cell. The DEM is
+  /// deterministic, so the result is the one a rerun would give. The committed state counts as
+  /// the answer to a zero increment: the first assembly of a load step (taken at the committed
+  /// configuration, H = 0) returns the committed, relaxed stress instead of running 'minimum
+  /// steps per update' plus a relaxation at zero strain.
+  bool reuse_unchanged_increment = true;
+  /// Approximation (default 0: off): when the increment differs from the one of the last DEM
+  /// answer of this step by at most this strain (largest |component| of sym(H - H_a)) [-], the
+  /// point answers sigma_a + C_a : sym(H - H_a) from that answer's tangent, flagged approximate.
+  /// The problem re-checks before commit: a converged step with any approximate answer is
+  /// re-assembled with exact updates only, and commits only if it is still converged, so every
+  /// committed state is a DEM state.
+  double tangent_answer_tolerance = 0.0;
 };
 
 class DemMaterialPoint : public fem::MaterialPoint
@@ -40,7 +54,11 @@ public:
   fem::SymmetricTensor<2, 3> stress() const override;
   void pack(std::vector<char> &buffer) const override;
   void unpack(const std::vector<char> &buffer, std::size_t &position) override;
+  /// Measured wall time [s] of the DEM runs of this point during the last converged load step
+  /// (including the Newton iterations that were not accepted); 0 before the first one.
   double cost() const override;
+  bool approximate() const override { return trial_ok_ && trial_approximate_; }
+  void set_exact(bool exact) override { exact_only_ = exact; }
   std::vector<std::string> field_names() const override;
   std::vector<double> field_values() const override;
   std::unique_ptr<fem::MaterialPoint> clone() const override;
@@ -60,14 +78,33 @@ private:
   /// packing softer, by a factor that this ratio measures along the actual increment.
   double                    committed_alpha_ = 1.0, trial_alpha_ = 1.0;
   double                    committed_wall_ = 0.0, trial_wall_ = 0.0;
+  /// Increment of the trial answer (from the committed state); meaningful while trial_ok_.
+  dem::Mat3                 trial_H_ = dem::Mat3::Zero();
+  /// The trial answer is the committed state itself (zero increment reused): commit keeps it.
+  bool                      trial_is_committed_ = false;
+  /// The trial answer came from the tangent of the exact answer below (no DEM run).
+  bool                      trial_approximate_ = false;
+  bool                      exact_only_ = false;
+  /// The last exact (DEM) answer of this step, the base of tangent answers; its cell is trial_
+  /// (only a DEM run or commit() changes trial_).
+  dem::Mat3                 exact_H_ = dem::Mat3::Zero();
+  dem::HomogenizedResponse  exact_response_;
+  bool                      exact_ok_ = false;
+  double                    exact_alpha_ = 1.0;
+  /// DEM wall time accumulated since the last commit, and that of the last converged step [s].
+  double                    step_dem_wall_ = 0.0, committed_cost_ = 0.0;
+  /// Per-point counts since the start (output fields): DEM runs, reused, tangent answers.
+  double                    n_dem_runs_ = 0, n_reused_ = 0, n_tangent_answers_ = 0;
 };
 
 /// Cost record of every DEM update on this process (serial per rank): wall time [s] and DEM
 /// steps of each update() call, for the summary's cost figures.
 struct DemUpdateStats
 {
-  std::vector<double> wall_s;
+  std::vector<double> wall_s; ///< one entry per DEM run (cell update)
   std::vector<double> steps;
+  std::int64_t reused = 0;          ///< updates answered by reuse (no DEM run, exact)
+  std::int64_t tangent_answers = 0; ///< updates answered from the tangent (approximate)
 };
 DemUpdateStats &dem_update_stats();
 

@@ -12,7 +12,12 @@ void commit_file(const std::string &temporary, const std::string &path)
   std::error_code ec;
   std::filesystem::rename(temporary, path, ec);
   if (ec)
-    throw std::runtime_error("cannot rename " + temporary + " to " + path + ": " + ec.message());
+    {
+      // Leave nothing behind: the previous file at `path` is untouched by a failed rename.
+      std::error_code ignored;
+      std::filesystem::remove(temporary, ignored);
+      throw std::runtime_error("cannot rename " + temporary + " to " + path + ": " + ec.message());
+    }
 }
 
 void write_file_atomically(const std::string &path, const std::string &content)
@@ -24,7 +29,12 @@ void write_file_atomically(const std::string &path, const std::string &content)
     out << content;
     out.flush();
     if (!out)
-      throw std::runtime_error("cannot write " + tmp);
+      {
+        out.close();
+        std::error_code ignored;
+        std::filesystem::remove(tmp, ignored);
+        throw std::runtime_error("cannot write " + tmp + " (disk full or not writable?); " + path + " is intact");
+      }
   }
   commit_file(tmp, path);
 }

@@ -92,7 +92,8 @@ BoundaryValueProblem<dim> compression_test(const CompressionTestParameters &p, M
   bvp.name      = dim == 2 ? "plane-strain biaxial compression" : "triaxial compression";
   bvp.material  = std::move(material);
   bvp.end_time  = 2.0;
-  bvp.make_mesh = [p](dealii::parallel::distributed::Triangulation<dim> &tria) {
+  const double section = p.full_specimen ? p.width : p.width / 2; // meshed width [m]
+  bvp.make_mesh = [p, section](dealii::parallel::distributed::Triangulation<dim> &tria) {
     if (!p.mesh_file.empty())
       read_mesh(tria, p.mesh_file);
     else
@@ -100,7 +101,7 @@ BoundaryValueProblem<dim> compression_test(const CompressionTestParameters &p, M
         Point<dim>                lo, hi;
         std::vector<unsigned int> reps(dim, p.cells_across);
         for (unsigned int d = 0; d + 1 < dim; ++d)
-          hi[d] = p.width / 2;
+          hi[d] = section;
         hi[dim - 1]   = p.height;
         reps[dim - 1] = p.cells_high;
         dealii::GridGenerator::subdivided_hyper_rectangle(tria, reps, lo, hi);
@@ -108,17 +109,36 @@ BoundaryValueProblem<dim> compression_test(const CompressionTestParameters &p, M
       }
     tria.refine_global(p.refinements);
   };
-  const unsigned int v = dim - 1;
-  bvp.displacements.push_back({boundary::left, 0, [](const Point<dim> &, double) { return 0.0; }});
-  if (dim == 3)
-    bvp.displacements.push_back({boundary::front, 1, [](const Point<dim> &, double) { return 0.0; }});
-  bvp.displacements.push_back({boundary::bottom, v, [](const Point<dim> &, double) { return 0.0; }});
-  bvp.displacements.push_back({boundary::top, v, [p](const Point<dim> &, double t) {
-                                 return -p.final_axial_strain * p.height * ramp(t, 1, 2);
-                               }});
+  const unsigned int v    = dim - 1;
+  const auto         zero = [](const Point<dim> &, double) { return 0.0; };
   auto pressure = [p](const Point<dim> &, const Tensor<1, dim> &n, double t) {
     return -p.confining_pressure * ramp(t, 0, 1) * n;
   };
+  if (p.full_specimen)
+    {
+      // Centre-line supports on the bottom platen: a node set of measure zero, so the platen
+      // stays smooth; the tolerance is far below any element size.
+      const double tol = 1e-9 * p.width;
+      for (unsigned int d = 0; d + 1 < dim; ++d)
+        {
+          DisplacementCondition<dim> centre{boundary::bottom, d, zero};
+          centre.where = [d, tol, c = p.width / 2](const Point<dim> &x) { return std::abs(x[d] - c) < tol; };
+          bvp.displacements.push_back(centre);
+        }
+      bvp.tractions.push_back({boundary::left, pressure});
+      if (dim == 3)
+        bvp.tractions.push_back({boundary::front, pressure});
+    }
+  else
+    {
+      bvp.displacements.push_back({boundary::left, 0, zero});
+      if (dim == 3)
+        bvp.displacements.push_back({boundary::front, 1, zero});
+    }
+  bvp.displacements.push_back({boundary::bottom, v, zero});
+  bvp.displacements.push_back({boundary::top, v, [p](const Point<dim> &, double t) {
+                                 return -p.final_axial_strain * p.height * ramp(t, 1, 2);
+                               }});
   bvp.tractions.push_back({boundary::right, pressure});
   if (dim == 3)
     bvp.tractions.push_back({boundary::back, pressure});
@@ -204,7 +224,8 @@ std::vector<double> compression_history_row(const QuasiStaticProblem<dim> &probl
                                             const CompressionTestParameters &p, double t)
 {
   // Soil-mechanics signs in the history: compression positive (strains and stresses).
-  const double area   = dim == 2 ? p.width / 2 : p.width * p.width / 4;
+  const double side   = p.full_specimen ? p.width : p.width / 2;
+  const double area   = dim == 2 ? side : side * side;
   const auto   R      = problem.reaction(boundary::top);
   const double axial  = -R[dim - 1] / area; // the platen pushes down on the body: R_v < 0
   const auto   strain = problem.average_strain();

@@ -18,19 +18,24 @@ constexpr boundary_id left = 0, right = 1, bottom = 2, top = 3, front = 4, back 
 
 /// Plane-strain biaxial (dim 2) or triaxial (dim 3) compression between smooth platens.
 /// By symmetry, half (2D) or a quarter (3D, square section) of the specimen is modelled:
-/// x = 0 (and y = 0 in 3D) are symmetry planes. Load program: t in [0, 1] ramps the confining
+/// x = 0 (and y = 0 in 3D) are symmetry planes. With `full_specimen` the whole section
+/// [0, B] (x [0, B] in 3D) is meshed instead, every lateral face carries the pressure, and the
+/// rigid sliding on the smooth bottom platen is removed by holding u_x (and u_y in 3D) at the
+/// bottom nodes on the centre line x = B/2 (y = B/2): the sample may then deform
+/// non-symmetrically (an inclined shear band), which the half model forbids. Load program: t in [0, 1] ramps the confining
 /// pressure on the lateral faces, t in [1, 2] moves the top platen down to the final axial strain
 /// at constant confining pressure.
 struct CompressionTestParameters
 {
   double       width              = 0.05;  ///< full specimen width B [m]
   double       height             = 0.1;   ///< specimen height H [m]
-  unsigned int cells_across       = 4;     ///< cells over B/2 before refinement
+  unsigned int cells_across       = 4;     ///< cells over B/2 (over B if full_specimen) before refinement
   unsigned int cells_high         = 8;     ///< cells over H before refinement
   unsigned int refinements        = 1;     ///< global refinements
   double       confining_pressure = 1e5;   ///< lateral pressure [Pa], compression positive
   double       final_axial_strain = 0.05;  ///< platen displacement / H at the end [-], compression positive
   std::string  mesh_file;                  ///< Gmsh .msh instead of the generated mesh (ids above)
+  bool         full_specimen      = false; ///< mesh the whole section, no symmetry planes
 };
 
 /// Rigid strip footing on a soil layer (plane strain), half model (x = 0 is the symmetry plane).

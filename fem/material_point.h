@@ -65,8 +65,16 @@ public:
   /// `position` past it.
   virtual void unpack(const std::vector<char> &buffer, std::size_t &position) = 0;
 
-  /// Relative cost of one update() (1 for a closed-form law), for load balancing.
+  /// Cost of this point for load balancing: any positive measure proportional to its share of
+  /// the work (1 for a closed-form law; the measured update wall time for a DEM cell).
   virtual double cost() const = 0;
+
+  /// True if the latest update() answered from an approximation that was not computed in full
+  /// (a DEM cell answering from its tangent for a tiny change of increment). The problem never
+  /// commits such an answer: it re-assembles with set_exact(true) first. Default: never.
+  virtual bool approximate() const { return false; }
+  /// While true, update() must answer exactly (no approximate answer).
+  virtual void set_exact(bool) {}
 
   /// Names of the scalar fields this material exposes for output, with units, e.g.
   /// "equivalent_plastic_strain [-]". Same list for every point of one material.

@@ -29,7 +29,9 @@
 #include <deal.II/lac/trilinos_sparse_matrix.h>
 #include <deal.II/lac/trilinos_vector.h>
 
+#include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <limits>
 #include <map>
 #include <memory>
@@ -54,6 +56,11 @@ struct DisplacementCondition
   /// reached at activation plus `value` (a rigid footing pushed from the surface that gravity has
   /// already settled). The default makes it active always, with absolute values.
   double active_after = -std::numeric_limits<double>::infinity();
+  /// If set, only the dofs of `boundary` whose support point satisfies it are constrained (a
+  /// point or line support, e.g. the bottom centre of a full specimen between smooth platens,
+  /// which removes the rigid sliding of the sample without restraining the platen). setup()
+  /// refuses (std::invalid_argument) a condition that selects no dof at all.
+  std::function<bool(const Point<dim> &)> where;
 };
 
 /// Surface traction [Pa] on the faces with this boundary id; receives the outward unit normal,
@@ -136,6 +143,9 @@ struct RunResult
   bool         completed = false; ///< reached end_time
   double       final_time = 0.0;  ///< last converged pseudo-time
   unsigned int steps = 0, cutbacks = 0, newton_iterations = 0;
+  /// Converged steps whose convergence had to be confirmed by an assembly with exact material
+  /// updates (some point had answered approximately), and how many of those confirmations failed.
+  unsigned int exact_rechecks = 0, failed_rechecks = 0;
   std::string  stop_reason;
 };
 
@@ -151,6 +161,16 @@ struct FiniteElementSettings
   {}
   unsigned int degree;
   unsigned int quadrature_points;
+};
+
+/// Version of the checkpoint file layout written by this build (QuasiStaticProblem::
+/// save_checkpoint); bump it whenever the layout or a material's pack() format changes.
+constexpr std::uint32_t checkpoint_format_version = 2;
+
+/// A checkpoint of another format version: refused, never read as if it were ours.
+struct CheckpointVersionError : std::runtime_error
+{
+  using std::runtime_error::runtime_error;
 };
 
 template <int dim>
@@ -174,6 +194,9 @@ public:
   /// Called once when the run stops because the step fell below the minimum (e.g. a last
   /// checkpoint at the limit load).
   std::function<void(double t)> checkpoint_hook;
+  /// Asked after every converged step (after on_step); true stops the run there, cleanly (a
+  /// wall-time budget). Must return the same on every rank.
+  std::function<bool()> stop_requested;
 
   // --- results, all collective (call on every rank) ---
   /// Sum of (f_int - f_ext) over the dofs of `boundary` [N] (N/m in plane strain): the force the
@@ -190,19 +213,54 @@ public:
   /// Writes VTU (PVTU if parallel) of the committed state and adds it to the PVD record.
   void write_output(unsigned int step);
   /// Packs the committed state of every material point of a locally owned cell.
-  void pack_cell_state(const typename dealii::Triangulation<dim>::active_cell_iterator &cell,
+  void pack_cell_state(const typename dealii::Triangulation<dim>::cell_iterator &cell,
                        std::vector<char> &buffer) const;
-  void unpack_cell_state(const typename dealii::Triangulation<dim>::active_cell_iterator &cell,
+  void unpack_cell_state(const typename dealii::Triangulation<dim>::cell_iterator &cell,
                          const std::vector<char> &buffer, std::size_t &position);
 
-  /// Checkpoint of the committed state: pseudo-time, displacement, the state of every material
-  /// point (through MaterialPoint::pack) and the activation offsets, one file per rank
-  /// (`stem.RANK.checkpoint`, written atomically). Collective.
+  // --- cost-based load balancing (between load steps, on committed states only) ---
+  /// Sum of MaterialPoint::cost() over the points of a locally owned cell.
+  double cell_cost(const typename dealii::Triangulation<dim>::cell_iterator &cell) const;
+  /// Largest over mean of the ranks' summed cell costs (1: balanced). Collective.
+  double imbalance() const;
+  /// Partition weight of every locally owned cell (by CellId string) from the measured costs.
+  std::map<std::string, unsigned int> cost_weights() const;
+  /// Repartitions the p4est mesh with these weights (of the locally owned cells): every cell's
+  /// material-point states move with it (pack/unpack through the triangulation's data
+  /// attachment), the committed displacement and the activation offsets through
+  /// SolutionTransfer; dofs, matrix and vectors are rebuilt. Collective; committed state only.
+  void repartition(const std::map<std::string, unsigned int> &weights);
+  /// Repartitions by the measured costs if imbalance() exceeds `threshold`; if the new cut turns
+  /// out worse than the old one (p4est's cut with few heavy cells can overshoot), the old
+  /// partition is restored. Returns whether a new partition was kept. No-op on one rank.
+  /// Collective.
+  bool balance_load(double threshold);
+  struct BalanceRecord
+  {
+    double time, imbalance_before, imbalance_after;
+  };
+  const std::vector<BalanceRecord> &balance_log() const { return balance_log_; }
+
+  /// Checkpoint of the committed state, one file per rank (`stem.RANK.checkpoint`, written
+  /// atomically): a header with the format version, the number of ranks, the payload size and
+  /// an FNV-1a 64-bit checksum of the payload; the payload holds the pseudo-time, the converged
+  /// step count and, per locally owned cell (by CellId), its partition weight, its committed
+  /// dof values, activation offsets and every material point's state (MaterialPoint::pack).
+  /// Cell-wise records make the files independent of the partition: a checkpoint written after
+  /// a repartition, or on another number of ranks, restores on any. Collective.
   void save_checkpoint(const std::string &stem) const;
-  /// Restores a checkpoint written by save_checkpoint() with the same problem, mesh and number of
-  /// ranks (the p4est partition is then the same); sets up the problem if needed. Collective.
-  /// Throws std::runtime_error if the files are missing or do not match.
+  /// Checks every rank file of a checkpoint (present, header, version, size, checksum) without
+  /// changing anything. Returns an empty string if it is sound, else why not (naming the file).
+  /// Throws CheckpointVersionError for a file of another format version. Collective.
+  std::string verify_checkpoint(const std::string &stem) const;
+  /// Restores a checkpoint written by save_checkpoint() for the same problem and mesh on any
+  /// number of ranks; if it was written under a cost-weighted partition, that partition is
+  /// recreated first (same weights, same p4est partition, same assembly order). Sets up the
+  /// problem if needed. Collective. Throws std::runtime_error if the files are missing, damaged
+  /// or do not match, CheckpointVersionError for another format version.
   void load_checkpoint(const std::string &stem);
+  /// Converged load steps since the start of the run, restored by load_checkpoint().
+  unsigned int steps_done() const { return steps_done_; }
 
   double                                                 time() const { return time_; }
   dealii::types::global_dof_index                        n_dofs() const;
@@ -219,6 +277,11 @@ private:
     SymmetricTensor<2, 3>          committed_strain, trial_strain;
   };
 
+  /// Dofs, boundary dof sets, vectors, support points, constraints and matrix of the current
+  /// partition.
+  void   distribute();
+  /// A fresh material point (from the factory) at every quadrature point of the owned cells.
+  void   create_materials();
   void   make_constraints(double t, bool homogeneous);
   /// Assembles the residual f_ext - f_int (constrained entries by `constraints_`) and, if asked,
   /// the tangent; updates every material point. Returns ||r|| over free dofs.
@@ -226,6 +289,9 @@ private:
   void   solve_linear(dealii::TrilinosWrappers::MPI::Vector &du);
   void   commit_step();
   void   rollback_step();
+  /// Whether any material point of any rank holds an approximate answer. Collective.
+  bool   any_approximate() const;
+  void   set_exact(bool exact);
 
   MPI_Comm                                          communicator_;
   BoundaryValueProblem<dim>                         problem_;
@@ -252,7 +318,16 @@ private:
   std::vector<std::vector<double>>                  residual_history_;
   std::vector<double>                               current_residuals_;
   std::map<dealii::types::global_dof_index, double> activation_offsets_;
+  /// Support points of the locally relevant dofs, filled by setup() only if a displacement
+  /// condition has a `where` predicate.
+  std::map<dealii::types::global_dof_index, Point<dim>> support_points_;
   double                                            force_scale_ = 0.0;
+  unsigned int                                      rechecks_ = 0, failed_rechecks_ = 0;
+  unsigned int                                      steps_done_ = 0;
+  /// Weights of the last repartition (of every cell, on every rank), stored in checkpoints so that a restart recreates the same partition; empty:
+  /// p4est's default (equal cell counts).
+  std::map<std::string, unsigned int>               partition_weights_;
+  std::vector<BalanceRecord>                        balance_log_;
   bool                                              is_setup_ = false;
   double                                            time_     = 0.0;
 };

@@ -5,9 +5,15 @@
 #include <deal.II/base/function.h>
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/utilities.h>
+#include <deal.II/distributed/solution_transfer.h>
+
+#include <boost/serialization/map.hpp>
+#include <boost/serialization/string.hpp>
+
 #include <deal.II/dofs/dof_tools.h>
 #include <deal.II/fe/fe_q.h>
 #include <deal.II/fe/fe_values.h>
+#include <deal.II/fe/mapping_q1.h>
 #include <deal.II/lac/solver_cg.h>
 #include <deal.II/lac/solver_control.h>
 #include <deal.II/lac/solver_gmres.h>
@@ -18,6 +24,7 @@
 #include <deal.II/numerics/data_out.h>
 #include <deal.II/numerics/vector_tools.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -98,10 +105,23 @@ void QuasiStaticProblem<dim>::setup()
 {
   dealii::TimerOutput::Scope scope(timer_, "setup");
   problem_.make_mesh(triangulation_);
+  distribute();
+  create_materials();
+  pcout_ << problem_.name << ": " << triangulation_.n_global_active_cells() << " cells, "
+         << dof_handler_.n_dofs() << " dofs, Q" << fe_.degree << ", "
+         << dealii::Utilities::MPI::n_mpi_processes(communicator_) << " rank(s)\n";
+  is_setup_ = true;
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::distribute()
+{
   dof_handler_.distribute_dofs(fe_);
   owned_dofs_ = dof_handler_.locally_owned_dofs();
+  relevant_dofs_.clear();
   dealii::DoFTools::extract_locally_relevant_dofs(dof_handler_, relevant_dofs_);
 
+  boundary_dofs_.clear();
   for (const auto b : triangulation_.get_boundary_ids())
     for (unsigned int c = 0; c < dim; ++c)
       {
@@ -115,13 +135,38 @@ void QuasiStaticProblem<dim>::setup()
   solution_.reinit(owned_dofs_, relevant_dofs_, communicator_);
   increment_.reinit(owned_dofs_, relevant_dofs_, communicator_);
 
+  support_points_.clear();
+  if (std::any_of(problem_.displacements.begin(), problem_.displacements.end(),
+                  [](const auto &c) { return bool(c.where); }))
+    {
+      dealii::DoFTools::map_dofs_to_support_points(dealii::MappingQ1<dim>(), dof_handler_, support_points_);
+      for (const auto &c : problem_.displacements)
+        if (c.where)
+          {
+            dealii::ComponentMask mask(dim, false);
+            mask.set(c.component, true);
+            unsigned int selected = 0;
+            for (const auto dof : dealii::DoFTools::extract_boundary_dofs(dof_handler_, mask, {c.boundary}))
+              if (c.where(support_points_.at(dof)))
+                ++selected;
+            if (dealii::Utilities::MPI::sum(selected, communicator_) == 0)
+              throw std::invalid_argument("a point or line support selects no node of boundary " +
+                                          std::to_string(c.boundary) + " (the mesh has no node there)");
+          }
+    }
   make_constraints(0.0, true);
   dealii::TrilinosWrappers::SparsityPattern sparsity(owned_dofs_, owned_dofs_, relevant_dofs_, communicator_);
   dealii::DoFTools::make_sparsity_pattern(dof_handler_, sparsity, constraints_, false,
                                           dealii::Utilities::MPI::this_mpi_process(communicator_));
   sparsity.compress();
+  matrix_.clear();
   matrix_.reinit(sparsity);
+}
 
+template <int dim>
+void QuasiStaticProblem<dim>::create_materials()
+{
+  qp_data_.clear();
   dealii::FEValues<dim> fe_values(fe_, quadrature_, dealii::update_quadrature_points);
   for (const auto &cell : dof_handler_.active_cell_iterators())
     if (cell->is_locally_owned())
@@ -132,10 +177,161 @@ void QuasiStaticProblem<dim>::setup()
         for (unsigned int q = 0; q < quadrature_.size(); ++q)
           data[q]->material = problem_.material(fe_values.quadrature_point(q));
       }
-  pcout_ << problem_.name << ": " << triangulation_.n_global_active_cells() << " cells, "
-         << dof_handler_.n_dofs() << " dofs, Q" << fe_.degree << ", "
-         << dealii::Utilities::MPI::n_mpi_processes(communicator_) << " rank(s)\n";
-  is_setup_ = true;
+}
+
+template <int dim>
+double QuasiStaticProblem<dim>::cell_cost(const typename dealii::Triangulation<dim>::cell_iterator &cell) const
+{
+  double c = 0;
+  for (const auto &d : qp_data_.get_data(cell))
+    c += d->material->cost();
+  return c;
+}
+
+template <int dim>
+double QuasiStaticProblem<dim>::imbalance() const
+{
+  double mine = 0;
+  for (const auto &cell : triangulation_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      mine += cell_cost(cell);
+  const double max  = dealii::Utilities::MPI::max(mine, communicator_);
+  const double mean = dealii::Utilities::MPI::sum(mine, communicator_) /
+                      dealii::Utilities::MPI::n_mpi_processes(communicator_);
+  return mean > 0 ? max / mean : 1.0;
+}
+
+template <int dim>
+std::map<std::string, unsigned int> QuasiStaticProblem<dim>::cost_weights() const
+{
+  // Weights proportional to the measured cost, scaled so that the mean cell weighs 1e5 (ample
+  // resolution, far from the 32-bit limit for any cost ratio up to 4e4), and at least 1: a cell
+  // that cost nothing (closed-form law, first step) still counts, so a partition never puts
+  // all the cheap cells on one rank for free.
+  double sum = 0;
+  std::vector<std::pair<std::string, double>> costs;
+  for (const auto &cell : triangulation_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      {
+        costs.emplace_back(cell->id().to_string(), cell_cost(cell));
+        sum += costs.back().second;
+      }
+  sum = dealii::Utilities::MPI::sum(sum, communicator_);
+  const double mean = sum / triangulation_.n_global_active_cells();
+  std::map<std::string, unsigned int> w;
+  for (const auto &[id, c] : costs)
+    w[id] = mean > 0 ? static_cast<unsigned int>(std::clamp(std::llround(1e5 * c / mean), 1LL, 4000000000LL)) : 100000u;
+  return w;
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::repartition(const std::map<std::string, unsigned int> &weights)
+{
+  dealii::TimerOutput::Scope scope(timer_, "repartition and migration");
+  using cell_iterator = typename dealii::Triangulation<dim>::cell_iterator;
+  using CellStatus    = typename dealii::Triangulation<dim>::CellStatus;
+  using VectorType    = dealii::TrilinosWrappers::MPI::Vector;
+  // The committed displacement and the activation offsets (as a value and a presence field,
+  // since they are keyed by dof numbers that the new partition renumbers) move with the mesh.
+  VectorType offsets_owned(owned_dofs_, communicator_), present_owned(owned_dofs_, communicator_);
+  for (const auto &[dof, v] : activation_offsets_)
+    if (owned_dofs_.is_element(dof))
+      {
+        offsets_owned(dof) = v;
+        present_owned(dof) = 1;
+      }
+  offsets_owned.compress(dealii::VectorOperation::insert);
+  present_owned.compress(dealii::VectorOperation::insert);
+  VectorType committed(owned_dofs_, relevant_dofs_, communicator_), offsets(committed), present(committed);
+  committed = committed_owned_;
+  offsets   = offsets_owned;
+  present   = present_owned;
+  dealii::parallel::distributed::SolutionTransfer<dim, VectorType> transfer(dof_handler_);
+  transfer.prepare_for_coarsening_and_refinement(std::vector<const VectorType *>{&committed, &offsets, &present});
+
+  // Every material point's committed state travels with its mesh cell (pack/unpack).
+  const unsigned int handle = triangulation_.register_data_attach(
+    [this](const cell_iterator &cell, const CellStatus status) {
+      std::vector<char> b;
+      if (status == dealii::Triangulation<dim>::CELL_PERSIST && cell->is_active())
+        pack_cell_state(cell, b);
+      return b;
+    },
+    /*returns_variable_size_data=*/true);
+
+  auto connection = triangulation_.signals.weight.connect(
+    [&weights](const cell_iterator &cell, const CellStatus) -> unsigned int {
+      const auto it = weights.find(cell->id().to_string());
+      return it == weights.end() ? 1u : it->second;
+    });
+  // Ranks know the weights of their own cells only, which is all p4est asks of them.
+  triangulation_.repartition();
+  connection.disconnect();
+
+  distribute();
+  create_materials();
+  triangulation_.notify_ready_to_unpack(
+    handle, [this](const cell_iterator &cell, const CellStatus,
+                   const boost::iterator_range<std::vector<char>::const_iterator> &data) {
+      const std::vector<char> b(data.begin(), data.end());
+      std::size_t             pos = 0;
+      unpack_cell_state(cell, b, pos);
+      if (pos != b.size())
+        throw std::runtime_error("migrated cell state has the wrong size");
+    });
+  VectorType c(owned_dofs_, communicator_), o(owned_dofs_, communicator_), m(owned_dofs_, communicator_);
+  std::vector<VectorType *> out{&c, &o, &m};
+  transfer.interpolate(out);
+  committed_owned_ = c;
+  solution_owned_  = c;
+  solution_        = solution_owned_;
+  VectorType o_ghost(owned_dofs_, relevant_dofs_, communicator_), m_ghost(o_ghost);
+  o_ghost = o;
+  m_ghost = m;
+  activation_offsets_.clear();
+  for (const auto dof : relevant_dofs_)
+    if (m_ghost(dof) > 0.5)
+      activation_offsets_[dof] = o_ghost(dof);
+  partition_weights_ = weights;
+}
+
+template <int dim>
+bool QuasiStaticProblem<dim>::balance_load(double threshold)
+{
+  if (dealii::Utilities::MPI::n_mpi_processes(communicator_) == 1)
+    return false;
+  const double before = imbalance();
+  if (!(before > threshold))
+    return false;
+  // Every rank holds the weights of all cells, so that any earlier partition can be recreated.
+  std::map<std::string, unsigned int> weights;
+  for (const auto &part : dealii::Utilities::MPI::all_gather(communicator_, cost_weights()))
+    weights.insert(part.begin(), part.end());
+  const auto previous = partition_weights_;
+  const std::vector<unsigned int> counts_before =
+    dealii::Utilities::MPI::all_gather(communicator_, triangulation_.n_locally_owned_active_cells());
+  repartition(weights);
+  double after = imbalance(); // the costs moved with their cells
+  bool   reverted = false;
+  if (after > before)
+    {
+      // p4est gives each rank the cells whose weight starts in its share of the total, so with
+      // few, heavy cells a cut can overshoot; then the earlier partition (a deterministic
+      // function of its weights, none: equal cell counts) is better and is put back.
+      repartition(previous);
+      after    = imbalance();
+      reverted = true;
+    }
+  const std::vector<unsigned int> counts_after =
+    dealii::Utilities::MPI::all_gather(communicator_, triangulation_.n_locally_owned_active_cells());
+  std::ostringstream os;
+  for (unsigned int r = 0; r < counts_after.size(); ++r)
+    os << (r ? "/" : "") << counts_before[r] << "->" << counts_after[r];
+  pcout_ << "  load balance: imbalance of the measured cell costs " << before << " -> " << after
+         << " (cells per rank " << os.str() << (reverted ? "; the cost-weighted cut overshot, previous partition kept" : "")
+         << ")\n";
+  balance_log_.push_back({time_, before, after});
+  return !reverted;
 }
 
 template <int dim>
@@ -158,6 +354,8 @@ void QuasiStaticProblem<dim>::make_constraints(double t, bool homogeneous)
       const bool relative = std::isfinite(c.active_after);
       for (const auto &[dof, v] : these)
         {
+          if (c.where && !c.where(support_points_.at(dof)))
+            continue;
           double offset = 0;
           if (relative)
             {
@@ -379,10 +577,26 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
             }
           if (it >= 1)
             {
+              double tol = std::max(newton_.absolute_tolerance, newton_.relative_tolerance * force_scale_);
+              if (r <= tol && any_approximate())
+                {
+                  // Converged on approximate material answers: confirm with exact updates only
+                  // (points whose answer was exact reuse it), so that no approximation is ever
+                  // committed. If the confirmation fails, Newton goes on from the exact state.
+                  pcout_ << "    Newton " << std::setw(2) << it << "  |r| = " << std::scientific
+                         << std::setprecision(3) << r << "  (approximate answers; exact re-check)"
+                         << std::defaultfloat << '\n';
+                  ++rechecks_;
+                  set_exact(true);
+                  r = assemble(t_new, with_matrix);
+                  set_exact(false);
+                  tol = std::max(newton_.absolute_tolerance, newton_.relative_tolerance * force_scale_);
+                  if (!(r <= tol))
+                    ++failed_rechecks_;
+                }
               current_residuals_.push_back(r);
               if (it == 1)
                 r_first = r;
-              const double tol = std::max(newton_.absolute_tolerance, newton_.relative_tolerance * force_scale_);
               pcout_ << "    Newton " << std::setw(2) << it << "  |r| = " << std::scientific
                      << std::setprecision(3) << r << "  (tol " << tol << ")" << std::defaultfloat << '\n';
               if (r <= tol)
@@ -434,6 +648,27 @@ void QuasiStaticProblem<dim>::commit_step()
 }
 
 template <int dim>
+bool QuasiStaticProblem<dim>::any_approximate() const
+{
+  unsigned int any = 0;
+  for (const auto &cell : triangulation_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      for (const auto &d : qp_data_.get_data(cell))
+        if (d->material->approximate())
+          any = 1;
+  return dealii::Utilities::MPI::max(any, communicator_) > 0;
+}
+
+template <int dim>
+void QuasiStaticProblem<dim>::set_exact(bool exact)
+{
+  for (const auto &cell : triangulation_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      for (auto &d : qp_data_.get_data(cell))
+        d->material->set_exact(exact);
+}
+
+template <int dim>
 void QuasiStaticProblem<dim>::rollback_step()
 {
   for (const auto &cell : triangulation_.active_cell_iterators())
@@ -463,6 +698,7 @@ RunResult QuasiStaticProblem<dim>::run()
       if (solve_step(t_new))
         {
           ++result.steps;
+          ++steps_done_;
           const unsigned int its = residual_history_.back().size();
           result.newton_iterations += its;
           if (on_step)
@@ -474,6 +710,12 @@ RunResult QuasiStaticProblem<dim>::run()
             }
           if (its <= stepping_.easy_iterations)
             dt = std::min(dt * stepping_.growth_factor, stepping_.maximum_step);
+          if (stop_requested && stop_requested() && time_ < t_end * (1 - 1e-12))
+            {
+              result.stop_reason = "stopped on request at t = " + std::to_string(time_);
+              pcout_ << "  stop: " << result.stop_reason << '\n';
+              break;
+            }
         }
       else
         {
@@ -492,6 +734,8 @@ RunResult QuasiStaticProblem<dim>::run()
             }
         }
     }
+  result.exact_rechecks  = rechecks_;
+  result.failed_rechecks = failed_rechecks_;
   result.completed  = time_ >= t_end * (1 - 1e-12);
   result.final_time = time_;
   if (result.completed)
@@ -714,7 +958,7 @@ void QuasiStaticProblem<dim>::write_output(unsigned int step)
 }
 
 template <int dim>
-void QuasiStaticProblem<dim>::pack_cell_state(const typename dealii::Triangulation<dim>::active_cell_iterator &cell,
+void QuasiStaticProblem<dim>::pack_cell_state(const typename dealii::Triangulation<dim>::cell_iterator &cell,
                                               std::vector<char> &buffer) const
 {
   for (const auto &d : qp_data_.get_data(cell))
@@ -727,7 +971,7 @@ void QuasiStaticProblem<dim>::pack_cell_state(const typename dealii::Triangulati
 }
 
 template <int dim>
-void QuasiStaticProblem<dim>::unpack_cell_state(const typename dealii::Triangulation<dim>::active_cell_iterator &cell,
+void QuasiStaticProblem<dim>::unpack_cell_state(const typename dealii::Triangulation<dim>::cell_iterator &cell,
                                                 const std::vector<char> &buffer, std::size_t &position)
 {
   for (auto &d : qp_data_.get_data(cell))
@@ -740,39 +984,197 @@ void QuasiStaticProblem<dim>::unpack_cell_state(const typename dealii::Triangula
     }
 }
 
+namespace internal
+{
+constexpr std::uint64_t checkpoint_magic = 0x4d454e4953435553ULL; // "MENISCUS"
+
+/// FNV-1a, 64 bit: a checksum against truncation and damage (not against forgery).
+inline std::uint64_t fnv1a(const char *data, std::size_t n)
+{
+  std::uint64_t h = 1469598103934665603ULL;
+  for (std::size_t i = 0; i < n; ++i)
+    {
+      h ^= static_cast<unsigned char>(data[i]);
+      h *= 1099511628211ULL;
+    }
+  return h;
+}
+
+struct CheckpointHeader
+{
+  std::uint64_t magic = checkpoint_magic;
+  std::uint32_t version = checkpoint_format_version;
+  std::uint32_t n_ranks = 0, rank = 0, reserved = 0;
+  std::uint64_t payload_size = 0, checksum = 0;
+};
+
+inline std::string checkpoint_file(const std::string &stem, unsigned int rank)
+{
+  return stem + "." + std::to_string(rank) + ".checkpoint";
+}
+
+/// Reads one rank file and checks it; returns "" and the payload if sound, else the reason.
+/// Another format version throws CheckpointVersionError.
+inline std::string read_checkpoint_file(const std::string &file, CheckpointHeader &h, std::vector<char> &payload)
+{
+  std::ifstream in(file, std::ios::binary);
+  if (!in)
+    return "checkpoint file " + file + " is missing or cannot be opened";
+  const std::vector<char> b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::size_t pos = 0;
+  try
+    {
+      unpack_value(b, pos, h.magic);
+      if (h.magic != checkpoint_magic)
+        return "checkpoint file " + file + " is not a Meniscus checkpoint (wrong magic number)";
+      unpack_value(b, pos, h.version);
+      if (h.version != checkpoint_format_version)
+        throw CheckpointVersionError("checkpoint file " + file + " has format version " + std::to_string(h.version) +
+                                     "; this build reads version " + std::to_string(checkpoint_format_version) +
+                                     " only (restart it with the build that wrote it, or start afresh)");
+      unpack_value(b, pos, h.n_ranks);
+      unpack_value(b, pos, h.rank);
+      unpack_value(b, pos, h.reserved);
+      unpack_value(b, pos, h.payload_size);
+      unpack_value(b, pos, h.checksum);
+    }
+  catch (const CheckpointVersionError &)
+    {
+      throw;
+    }
+  catch (const std::runtime_error &)
+    {
+      return "checkpoint file " + file + " is truncated (incomplete header)";
+    }
+  if (b.size() - pos != h.payload_size)
+    return "checkpoint file " + file + " is truncated or padded: payload of " + std::to_string(b.size() - pos) +
+           " bytes, header says " + std::to_string(h.payload_size);
+  if (fnv1a(b.data() + pos, h.payload_size) != h.checksum)
+    return "checkpoint file " + file + " is damaged (checksum mismatch)";
+  payload.assign(b.begin() + pos, b.end());
+  return "";
+}
+
+/// Reads and checks every rank file of a checkpoint (the number of ranks from file 0).
+inline std::string read_checkpoint_set(const std::string &stem, std::vector<std::vector<char>> &payloads)
+{
+  CheckpointHeader  h0;
+  std::vector<char> p0;
+  if (auto why = read_checkpoint_file(checkpoint_file(stem, 0), h0, p0); !why.empty())
+    return why;
+  payloads.assign(h0.n_ranks, {});
+  payloads[0] = std::move(p0);
+  for (unsigned int r = 1; r < h0.n_ranks; ++r)
+    {
+      CheckpointHeader h;
+      if (auto why = read_checkpoint_file(checkpoint_file(stem, r), h, payloads[r]); !why.empty())
+        return why;
+      if (h.n_ranks != h0.n_ranks || h.rank != r)
+        return "checkpoint file " + checkpoint_file(stem, r) + " belongs to another checkpoint (rank count or rank differs)";
+    }
+  return "";
+}
+} // namespace internal
+
 template <int dim>
 void QuasiStaticProblem<dim>::save_checkpoint(const std::string &stem) const
 {
+  dealii::TimerOutput::Scope scope(timer_, "checkpoint");
   const unsigned int me = dealii::Utilities::MPI::this_mpi_process(communicator_);
-  std::vector<char>  b;
-  const std::uint64_t magic = 0x4d454e4953435553ULL; // "MENISCUS"
-  pack_value(b, magic);
-  pack_value(b, dealii::Utilities::MPI::n_mpi_processes(communicator_));
-  pack_value(b, std::uint64_t(dof_handler_.n_dofs()));
-  pack_value(b, time_);
-  pack_value(b, std::uint64_t(owned_dofs_.n_elements()));
-  for (const auto i : owned_dofs_)
-    pack_value(b, committed_owned_(i));
-  pack_value(b, std::uint64_t(activation_offsets_.size()));
-  for (const auto &[dof, v] : activation_offsets_)
-    {
-      pack_value(b, std::uint64_t(dof));
-      pack_value(b, v);
-    }
-  std::vector<char> cell_state;
-  for (const auto &cell : triangulation_.active_cell_iterators())
+  std::vector<char>  p;
+  pack_value(p, std::uint32_t(dim));
+  pack_value(p, std::uint32_t(fe_.degree));
+  pack_value(p, std::uint32_t(quadrature_.size()));
+  pack_value(p, std::uint64_t(triangulation_.n_global_active_cells()));
+  pack_value(p, std::uint64_t(dof_handler_.n_dofs()));
+  pack_value(p, time_);
+  pack_value(p, std::uint32_t(steps_done_));
+  pack_value(p, std::uint8_t(partition_weights_.empty() ? 0 : 1));
+  pack_value(p, std::uint64_t(triangulation_.n_locally_owned_active_cells()));
+  std::vector<dealii::types::global_dof_index> dofs(fe_.n_dofs_per_cell());
+  std::vector<char>                            cell_state;
+  for (const auto &cell : dof_handler_.active_cell_iterators())
     if (cell->is_locally_owned())
       {
         const std::string id = cell->id().to_string();
-        pack_value(b, std::uint64_t(id.size()));
-        b.insert(b.end(), id.begin(), id.end());
+        pack_value(p, std::uint64_t(id.size()));
+        p.insert(p.end(), id.begin(), id.end());
+        const auto w = partition_weights_.find(id);
+        pack_value(p, std::uint32_t(w == partition_weights_.end() ? 0 : w->second));
+        cell->get_dof_indices(dofs);
+        pack_value(p, std::uint32_t(dofs.size()));
+        std::vector<std::pair<std::uint32_t, double>> offsets;
+        for (unsigned int i = 0; i < dofs.size(); ++i)
+          {
+            // committed_owned_ has no ghosts: the ghosted solution_ equals it here unless a step
+            // is under way, which a checkpoint never is; read the ghosted copy of the committed state.
+            pack_value(p, solution_(dofs[i]));
+            const auto it = activation_offsets_.find(dofs[i]);
+            if (it != activation_offsets_.end())
+              offsets.emplace_back(i, it->second);
+          }
+        pack_value(p, std::uint32_t(offsets.size()));
+        for (const auto &[i, v] : offsets)
+          {
+            pack_value(p, i);
+            pack_value(p, v);
+          }
         cell_state.clear();
         pack_cell_state(cell, cell_state);
-        pack_value(b, std::uint64_t(cell_state.size()));
-        b.insert(b.end(), cell_state.begin(), cell_state.end());
+        pack_value(p, std::uint64_t(cell_state.size()));
+        p.insert(p.end(), cell_state.begin(), cell_state.end());
       }
-  write_file_atomically(stem + "." + std::to_string(me) + ".checkpoint", std::string(b.begin(), b.end()));
-  MPI_Barrier(communicator_);
+  internal::CheckpointHeader h;
+  h.n_ranks      = dealii::Utilities::MPI::n_mpi_processes(communicator_);
+  h.rank         = me;
+  h.payload_size = p.size();
+  h.checksum     = internal::fnv1a(p.data(), p.size());
+  std::vector<char> file;
+  pack_value(file, h.magic);
+  pack_value(file, h.version);
+  pack_value(file, h.n_ranks);
+  pack_value(file, h.rank);
+  pack_value(file, h.reserved);
+  pack_value(file, h.payload_size);
+  pack_value(file, h.checksum);
+  file.insert(file.end(), p.begin(), p.end());
+  // A failed write on one rank must not leave the others waiting at the barrier.
+  std::string error;
+  try
+    {
+      write_file_atomically(internal::checkpoint_file(stem, me), std::string(file.begin(), file.end()));
+    }
+  catch (const std::exception &e)
+    {
+      error = e.what();
+    }
+  const unsigned int failed = dealii::Utilities::MPI::max(error.empty() ? 0u : 1u, communicator_);
+  if (failed)
+    throw std::runtime_error("checkpoint " + stem + " could not be written" + (error.empty() ? "" : ": " + error) +
+                             "; the previous checkpoint is intact");
+}
+
+template <int dim>
+std::string QuasiStaticProblem<dim>::verify_checkpoint(const std::string &stem) const
+{
+  std::vector<std::vector<char>> payloads;
+  std::string                    why;
+  unsigned int                   version_error = 0;
+  try
+    {
+      why = internal::read_checkpoint_set(stem, payloads);
+    }
+  catch (const CheckpointVersionError &e)
+    {
+      why           = e.what();
+      version_error = 1;
+    }
+  if (dealii::Utilities::MPI::max(version_error, communicator_))
+    throw CheckpointVersionError(why.empty() ? "checkpoint " + stem + " has another format version" : why);
+  const unsigned int bad = dealii::Utilities::MPI::max(why.empty() ? 0u : 1u, communicator_);
+  if (bad && why.empty())
+    why = "checkpoint " + stem + " is damaged on another rank";
+  return bad ? why : std::string();
 }
 
 template <int dim>
@@ -780,69 +1182,144 @@ void QuasiStaticProblem<dim>::load_checkpoint(const std::string &stem)
 {
   if (!is_setup_)
     setup();
-  const unsigned int me   = dealii::Utilities::MPI::this_mpi_process(communicator_);
-  const std::string  file = stem + "." + std::to_string(me) + ".checkpoint";
-  std::ifstream      in(file, std::ios::binary);
-  if (!in)
-    throw std::runtime_error("checkpoint file " + file + " cannot be opened");
-  const std::vector<char> b((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::size_t             pos = 0;
-  std::uint64_t           magic = 0, n_dofs = 0, n_owned = 0, n_offsets = 0;
-  unsigned int            n_ranks = 0;
-  unpack_value(b, pos, magic);
-  unpack_value(b, pos, n_ranks);
-  unpack_value(b, pos, n_dofs);
-  if (magic != 0x4d454e4953435553ULL || n_ranks != dealii::Utilities::MPI::n_mpi_processes(communicator_) ||
-      n_dofs != dof_handler_.n_dofs())
-    throw std::runtime_error("checkpoint " + file + " was written by another problem, mesh or number of ranks");
-  unpack_value(b, pos, time_);
-  unpack_value(b, pos, n_owned);
-  if (n_owned != owned_dofs_.n_elements())
-    throw std::runtime_error("checkpoint " + file + ": different partition");
-  for (const auto i : owned_dofs_)
+  std::vector<std::vector<char>> payloads;
+  if (const auto why = verify_checkpoint(stem); !why.empty())
+    throw std::runtime_error(why);
+  if (const auto why = internal::read_checkpoint_set(stem, payloads); !why.empty())
+    throw std::runtime_error(why);
+
+  struct Record
+  {
+    std::size_t   file, position; // start of the dof values
+    std::uint32_t weight;
+  };
+  std::map<std::string, Record> records;
+  double                        time         = 0;
+  std::uint32_t                 steps        = 0;
+  std::uint8_t                  weighted     = 0;
+  std::uint64_t                 global_cells = 0;
+  for (std::size_t f = 0; f < payloads.size(); ++f)
     {
-      double v;
-      unpack_value(b, pos, v);
-      committed_owned_(i) = v;
+      const auto   &b   = payloads[f];
+      std::size_t   pos = 0;
+      std::uint32_t d, degree, n_q;
+      std::uint64_t n_cells_global, n_dofs, n_cells;
+      unpack_value(b, pos, d);
+      unpack_value(b, pos, degree);
+      unpack_value(b, pos, n_q);
+      unpack_value(b, pos, n_cells_global);
+      unpack_value(b, pos, n_dofs);
+      unpack_value(b, pos, time);
+      unpack_value(b, pos, steps);
+      unpack_value(b, pos, weighted);
+      unpack_value(b, pos, n_cells);
+      if (d != dim || degree != fe_.degree || n_q != quadrature_.size() ||
+          n_cells_global != triangulation_.n_global_active_cells() || n_dofs != dof_handler_.n_dofs())
+        throw std::runtime_error("checkpoint " + stem + " was written for another problem or mesh (dimension " +
+                                 std::to_string(d) + ", Q" + std::to_string(degree) + ", " + std::to_string(n_q) +
+                                 " quadrature points, " + std::to_string(n_cells_global) + " cells, " +
+                                 std::to_string(n_dofs) + " dofs)");
+      global_cells = n_cells_global;
+      for (std::uint64_t k = 0; k < n_cells; ++k)
+        {
+          std::uint64_t length;
+          unpack_value(b, pos, length);
+          if (pos + length > b.size())
+            throw std::runtime_error("checkpoint " + stem + " is inconsistent (cell record beyond its end)");
+          const std::string id(b.begin() + pos, b.begin() + pos + length);
+          pos += length;
+          Record r{f, 0, 0};
+          unpack_value(b, pos, r.weight);
+          r.position = pos;
+          records[id] = r;
+          // skip to the next record
+          std::uint32_t n_cell_dofs, n_offsets;
+          unpack_value(b, pos, n_cell_dofs);
+          pos += std::size_t(n_cell_dofs) * sizeof(double);
+          unpack_value(b, pos, n_offsets);
+          pos += std::size_t(n_offsets) * (sizeof(std::uint32_t) + sizeof(double));
+          std::uint64_t size;
+          unpack_value(b, pos, size);
+          pos += size;
+          if (pos > b.size())
+            throw std::runtime_error("checkpoint " + stem + " is inconsistent (cell state beyond its end)");
+        }
     }
-  committed_owned_.compress(dealii::VectorOperation::insert);
-  unpack_value(b, pos, n_offsets);
+  if (records.size() != global_cells)
+    throw std::runtime_error("checkpoint " + stem + " holds " + std::to_string(records.size()) + " of " +
+                             std::to_string(global_cells) + " cells");
+
+  // Recreate the cost-weighted partition it was written under (p4est partitions by the
+  // weights alone, so the same weights give the same partition and the same assembly order).
+  if (weighted && dealii::Utilities::MPI::n_mpi_processes(communicator_) > 1)
+    {
+      // every rank reads every file, so it knows the weights of all cells
+      std::map<std::string, unsigned int> weights;
+      for (const auto &[id, r] : records)
+        weights[id] = std::max(1u, r.weight);
+      repartition(weights);
+    }
+
   activation_offsets_.clear();
-  for (std::uint64_t k = 0; k < n_offsets; ++k)
-    {
-      std::uint64_t dof;
-      double        v;
-      unpack_value(b, pos, dof);
-      unpack_value(b, pos, v);
-      activation_offsets_[dof] = v;
-    }
-  std::map<std::string, typename dealii::Triangulation<dim>::active_cell_iterator> cells;
-  for (const auto &cell : triangulation_.active_cell_iterators())
+  std::vector<dealii::types::global_dof_index> dofs(fe_.n_dofs_per_cell());
+  dealii::TrilinosWrappers::MPI::Vector        offsets_owned(owned_dofs_, communicator_),
+    present_owned(owned_dofs_, communicator_);
+  for (const auto &cell : dof_handler_.active_cell_iterators())
     if (cell->is_locally_owned())
-      cells[cell->id().to_string()] = cell;
-  std::size_t restored = 0;
-  while (pos < b.size())
-    {
-      std::uint64_t length, size;
-      unpack_value(b, pos, length);
-      if (pos + length > b.size())
-        throw std::runtime_error("checkpoint " + file + " is truncated");
-      const std::string id(b.begin() + pos, b.begin() + pos + length);
-      pos += length;
-      unpack_value(b, pos, size);
-      const auto it = cells.find(id);
-      if (it == cells.end())
-        throw std::runtime_error("checkpoint " + file + ": cell " + id + " is not owned here");
-      const std::size_t end = pos + size;
-      unpack_cell_state(it->second, b, pos);
-      if (pos != end)
-        throw std::runtime_error("checkpoint " + file + ": cell " + id + " state has the wrong size");
-      ++restored;
-    }
-  if (restored != cells.size())
-    throw std::runtime_error("checkpoint " + file + ": " + std::to_string(restored) + " of " +
-                             std::to_string(cells.size()) + " cells restored");
+      {
+        const auto  it = records.find(cell->id().to_string());
+        if (it == records.end())
+          throw std::runtime_error("checkpoint " + stem + " has no record of cell " + cell->id().to_string());
+        const auto &b   = payloads[it->second.file];
+        std::size_t pos = it->second.position;
+        std::uint32_t n_cell_dofs, n_offsets;
+        unpack_value(b, pos, n_cell_dofs);
+        if (n_cell_dofs != dofs.size())
+          throw std::runtime_error("checkpoint " + stem + ": cell " + it->first + " has the wrong number of dofs");
+        cell->get_dof_indices(dofs);
+        for (unsigned int i = 0; i < n_cell_dofs; ++i)
+          {
+            double v;
+            unpack_value(b, pos, v);
+            if (owned_dofs_.is_element(dofs[i]))
+              committed_owned_(dofs[i]) = v;
+          }
+        unpack_value(b, pos, n_offsets);
+        for (std::uint32_t k = 0; k < n_offsets; ++k)
+          {
+            std::uint32_t i;
+            double        v;
+            unpack_value(b, pos, i);
+            unpack_value(b, pos, v);
+            if (i >= dofs.size())
+              throw std::runtime_error("checkpoint " + stem + ": bad activation offset record");
+            if (owned_dofs_.is_element(dofs[i]))
+              {
+                offsets_owned(dofs[i]) = v;
+                present_owned(dofs[i]) = 1;
+              }
+          }
+        std::uint64_t size;
+        unpack_value(b, pos, size);
+        const std::size_t end = pos + size;
+        unpack_cell_state(cell, b, pos);
+        if (pos != end)
+          throw std::runtime_error("checkpoint " + stem + ": cell " + it->first + " state has the wrong size");
+      }
+  committed_owned_.compress(dealii::VectorOperation::insert);
+  offsets_owned.compress(dealii::VectorOperation::insert);
+  present_owned.compress(dealii::VectorOperation::insert);
+  // Offsets are needed on the ghost dofs too (constraints are built on relevant dofs).
+  dealii::TrilinosWrappers::MPI::Vector o(owned_dofs_, relevant_dofs_, communicator_), m(o);
+  o = offsets_owned;
+  m = present_owned;
+  for (const auto dof : relevant_dofs_)
+    if (m(dof) > 0.5)
+      activation_offsets_[dof] = o(dof);
+  time_           = time;
+  steps_done_     = steps;
   solution_owned_ = committed_owned_;
   solution_       = solution_owned_;
 }
+
 } // namespace meniscus::fem

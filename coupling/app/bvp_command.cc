@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <numeric>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <sstream>
 
@@ -84,7 +85,14 @@ struct CompressionParameters : fem::CompressionTestParameters
     prm.enter_subsection("Compression test");
     app::declare(prm, "width", "0.05", Double(1e-6), "Full specimen width B [m] (square section in 3D).");
     app::declare(prm, "height", "0.1", Double(1e-6), "Specimen height H [m].");
-    app::declare(prm, "cells across", "4", Integer(1, 1000), "Cells over B/2 before refinement [-].");
+    app::declare(prm, "specimen", "half", Selection("half|full"),
+                 "half: half (2D) or quarter (3D) of the specimen with symmetry planes at x = 0 "
+                 "(and y = 0); full: the whole section [0, B], pressure on every lateral face, the "
+                 "bottom nodes on the centre line x = B/2 (and y = B/2) held horizontally so that "
+                 "the smooth platens stay smooth and non-symmetric modes (shear bands) are free. "
+                 "full needs a mesh node on the centre line (Q1: even 'cells across').");
+    app::declare(prm, "cells across", "4", Integer(1, 1000),
+                 "Cells over B/2 (half) or over B (full) before refinement [-].");
     app::declare(prm, "cells high", "8", Integer(1, 1000), "Cells over H before refinement [-].");
     app::declare(prm, "refinements", "1", Integer(0, 8), "Global refinements [-].");
     app::declare(prm, "confining pressure", "1e5", Double(0.0),
@@ -99,6 +107,7 @@ struct CompressionParameters : fem::CompressionTestParameters
     width              = prm.get_double("width");
     height             = prm.get_double("height");
     cells_across       = prm.get_integer("cells across");
+    full_specimen      = prm.get("specimen") == "full";
     cells_high         = prm.get_integer("cells high");
     refinements        = prm.get_integer("refinements");
     confining_pressure = prm.get_double("confining pressure");
@@ -364,7 +373,25 @@ void declare_bvp(ParameterHandler &prm)
                "Write a checkpoint of the whole state (displacement, every material point with "
                "its DEM cell, contacts and bridges; history.csv) every this many converged load "
                "steps, atomically, to <output directory>/checkpoint.*; 0: none. "
-               "'meniscus bvp FILE.prm --restart' continues from the latest complete one.");
+               "'meniscus bvp FILE.prm --restart' continues from the latest complete one. The two "
+               "newest sets are kept (checkpoint-N.*, N the converged step, named by "
+               "checkpoint.index); each rank file carries a format version and a checksum, and a "
+               "damaged or truncated newest set makes --restart use the previous one.");
+  app::declare(prm, "maximum wall time", "0", Double(0.0),
+               "Stop cleanly after the first converged load step that ends later than this many "
+               "seconds after the start [s] (summary.json then says completed = false and why); 0: "
+               "no limit. For benchmarks with a time budget.");
+  app::declare(prm, "load balancing interval", "0", Integer(0),
+               "Every this many converged load steps, compare the ranks' measured cost (the wall "
+               "time of the DEM updates of their Gauss points in the last step; 1 per point for "
+               "closed-form laws) and repartition the p4est mesh by these cell weights when the "
+               "largest over the mean exceeds 'load balancing threshold'. Material-point states "
+               "(DEM cells with their contacts) migrate with their mesh cells. 0: never (the "
+               "p4est default, equal cell counts). Repartitioned runs agree with unbalanced ones "
+               "to round-off in the assembly order, not bitwise.");
+  app::declare(prm, "load balancing threshold", "1.1", Double(1.0),
+               "Imbalance (largest rank cost over the mean, [-]) above which a check repartitions; "
+               "1 repartitions at every check.");
   ProblemParameters::declare(prm);
   CompressionParameters::declare(prm);
   FootingSection::declare(prm);
@@ -456,44 +483,171 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
     if (root)
       io::write_file_atomically(dir + "/history.csv", history);
   };
-  // Checkpoints: the problem's per-rank files first, then (rank 0) the history up to that
-  // time; a restart keeps only history rows at or before the restored time, so a crash between
-  // the two writes loses nothing and duplicates nothing.
-  const std::string  stem     = dir + "/checkpoint";
-  const unsigned int interval = prm.get_integer("checkpoint interval");
-  unsigned int       converged_steps = 0;
+  // Checkpoints. Set N (N = converged load steps so far) is <dir>/checkpoint-N.RANK.checkpoint
+  // (per-rank files with format version and checksum, written by the problem) plus
+  // <dir>/checkpoint-N.history.csv (rank 0); then <dir>/checkpoint.index (atomic) names the
+  // latest and the previous complete set, and older sets are removed. A crash at any point
+  // leaves the index naming two complete sets (or one). `--restart` takes the latest set that
+  // verifies, falling back to the previous one if the latest is damaged or truncated, and keeps
+  // only history rows at or before the restored time.
+  const std::string  index_file = dir + "/checkpoint.index";
+  const unsigned int interval   = prm.get_integer("checkpoint interval");
+  const auto set_name = [&dir](unsigned int n) {
+    std::ostringstream os;
+    os << dir << "/checkpoint-" << std::setw(6) << std::setfill('0') << n;
+    return os.str();
+  };
+  // (sequence, number of ranks) of the sets the index names, newest first
+  std::vector<std::pair<unsigned int, unsigned int>> sets;
+  const auto read_index = [&]() {
+    sets.clear();
+    std::ifstream in(index_file);
+    std::string   line;
+    if (!in || !std::getline(in, line) || line != "meniscus checkpoint index 1")
+      return false;
+    while (std::getline(in, line))
+      {
+        std::istringstream is(line);
+        std::string        which;
+        unsigned int       n = 0, ranks = 0;
+        if (!(is >> which >> n >> ranks) || (which != "latest" && which != "previous"))
+          return false;
+        sets.emplace_back(n, ranks);
+      }
+    return !sets.empty();
+  };
   if (context.restart)
     {
+      if (!read_index())
+        throw dem::InputError("bvp --restart: " + index_file +
+                              " is missing or unreadable: no checkpoint to restart from (was "
+                              "'checkpoint interval' > 0 in the earlier run?)");
+      std::string reasons;
+      bool        restored = false;
+      for (std::size_t k = 0; k < sets.size() && !restored; ++k)
+        {
+          const std::string set = set_name(sets[k].first);
+          std::string       why;
+          try
+            {
+              why = problem.verify_checkpoint(set);
+            }
+          catch (const fem::CheckpointVersionError &e)
+            {
+              throw dem::InputError(std::string("bvp --restart: ") + e.what());
+            }
+          if (why.empty() && !std::filesystem::is_regular_file(set + ".history.csv"))
+            why = set + ".history.csv is missing";
+          if (!why.empty())
+            {
+              if (root)
+                std::cerr << "bvp --restart: " << why
+                          << (k + 1 < sets.size() ? "; falling back to the previous checkpoint\n" : "\n");
+              reasons += (reasons.empty() ? "" : "; ") + why;
+              continue;
+            }
+          try
+            {
+              problem.load_checkpoint(set);
+            }
+          catch (const std::runtime_error &e)
+            {
+              throw dem::InputError(std::string("bvp --restart: ") + e.what());
+            }
+          std::ifstream is(set + ".history.csv");
+          std::string   line, kept;
+          std::getline(is, line); // header
+          kept = line + "\n";
+          while (std::getline(is, line))
+            if (!line.empty() && std::stod(line.substr(0, line.find(','))) <= problem.time() * (1 + 1e-12))
+              kept += line + "\n";
+          history = kept;
+          // history.csv describes the restored state at once (a run that wrote past the
+          // checkpoint, then failed, must not leave its rows behind)
+          if (root)
+            io::write_file_atomically(dir + "/history.csv", history);
+          if (root)
+            std::cout << "bvp: restarting from the checkpoint at t = " << problem.time() << " ("
+                      << set << ", step " << problem.steps_done() << ")\n";
+          restored = true;
+          // The damaged newer set is no longer named; the next checkpoint overwrites it.
+          sets.resize(k + 1);
+        }
+      if (!restored)
+        throw dem::InputError("bvp --restart: no usable checkpoint in " + dir + ": " + reasons);
+    }
+  const auto write_checkpoint = [&]() {
+    const unsigned int n     = problem.steps_done();
+    const unsigned int ranks = dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD);
+    const std::string  set   = set_name(n);
+    problem.save_checkpoint(set); // collective; throws on every rank if any rank failed
+    // Every rank computes the same index (the set list is the same everywhere); rank 0 writes.
+    std::vector<std::pair<unsigned int, unsigned int>> named{{n, ranks}};
+    for (const auto &s : sets)
+      if (s.first != n)
+        {
+          named.push_back(s);
+          break;
+        }
+    std::string error;
+    if (root)
       try
         {
-          problem.load_checkpoint(stem);
+          io::write_file_atomically(set + ".history.csv", history);
+          std::ostringstream os;
+          os << "meniscus checkpoint index 1\n";
+          for (std::size_t k = 0; k < named.size(); ++k)
+            os << (k == 0 ? "latest " : "previous ") << named[k].first << " " << named[k].second << "\n";
+          io::write_file_atomically(index_file, os.str());
+          // Only now, with the index naming the two newest sets, may older ones go.
+          for (const auto &s : sets)
+            if (std::find(named.begin(), named.end(), s) == named.end())
+              {
+                std::error_code ec;
+                for (unsigned int r = 0; r < s.second; ++r)
+                  std::filesystem::remove(set_name(s.first) + "." + std::to_string(r) + ".checkpoint", ec);
+                std::filesystem::remove(set_name(s.first) + ".history.csv", ec);
+              }
         }
-      catch (const std::runtime_error &e)
+      catch (const std::exception &e)
         {
-          throw dem::InputError(std::string("bvp --restart: ") + e.what());
+          error = e.what();
         }
-      std::ifstream is(stem + ".history.csv");
-      if (!is)
-        throw dem::InputError("bvp --restart: " + stem + ".history.csv is missing");
-      std::string line, kept;
-      std::getline(is, line); // header
-      kept = line + "\n";
-      while (std::getline(is, line))
-        if (!line.empty() && std::stod(line.substr(0, line.find(','))) <= problem.time() * (1 + 1e-12))
-          kept += line + "\n";
-      history = kept;
-      if (root)
-        std::cout << "bvp: restarting from the checkpoint at t = " << problem.time() << "\n";
-    }
+    if (dealii::Utilities::MPI::max(error.empty() ? 0 : 1, MPI_COMM_WORLD))
+      throw std::runtime_error("checkpoint " + set + " could not be completed" +
+                               (error.empty() ? "" : ": " + error) + "; the previous checkpoint is intact");
+    sets = named;
+  };
+
+  // Wall time of every converged load step (from the end of the previous one, so cut-backs
+  // count where they happen) and per Newton iteration of that step.
+  std::vector<double> step_wall, iteration_wall;
+  auto last_step_end = std::chrono::steady_clock::now();
+  {
+    const auto history_on_step = problem.on_step;
+    problem.on_step = [&, history_on_step](double t) {
+      history_on_step(t);
+      const auto now = std::chrono::steady_clock::now();
+      const double s = std::chrono::duration<double>(now - last_step_end).count();
+      last_step_end = now;
+      step_wall.push_back(s);
+      iteration_wall.push_back(s / std::max<std::size_t>(1, problem.residual_history().back().size()));
+    };
+  }
+  // Load balancing between load steps, before the checkpoint so that a checkpoint records the
+  // partition the next step runs on. Measured imbalance (largest over mean of the ranks' DEM
+  // wall time in the step) is recorded for every step, before any repartition of that step.
+  const unsigned int  balance_interval  = prm.get_integer("load balancing interval");
+  const double        balance_threshold = prm.get_double("load balancing threshold");
+  std::vector<double> measured_imbalance;
   const auto user_on_step = problem.on_step;
   problem.on_step = [&, user_on_step](double t) {
     user_on_step(t);
-    if (interval > 0 && ++converged_steps % interval == 0)
-      {
-        problem.save_checkpoint(stem);
-        if (root)
-          io::write_file_atomically(stem + ".history.csv", history);
-      }
+    measured_imbalance.push_back(problem.imbalance());
+    if (balance_interval > 0 && problem.steps_done() % balance_interval == 0)
+      problem.balance_load(balance_threshold);
+    if (interval > 0 && problem.steps_done() % interval == 0)
+      write_checkpoint();
   };
   bool stalled = false;
   problem.checkpoint_hook = [&](double t) {
@@ -502,6 +656,14 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       std::cout << "bvp: no equilibrium beyond t = " << t << "; the last converged state is the limit state\n";
   };
 
+  if (const double budget = prm.get_double("maximum wall time"); budget > 0)
+    problem.stop_requested = [budget, t0]() {
+      // rank 0's clock decides, so that every rank stops after the same step
+      double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      elapsed = dealii::Utilities::MPI::broadcast(MPI_COMM_WORLD, elapsed, 0);
+      return elapsed > budget;
+    };
+  last_step_end     = std::chrono::steady_clock::now();
   const auto result = problem.run();
   if (root)
     problem.timer().print_summary();
@@ -548,13 +710,15 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
         w.insert(w.end(), v.begin(), v.end());
       for (const auto &v : steps)
         n.insert(n.end(), v.begin(), v.end());
+      const long reused = dealii::Utilities::MPI::sum(static_cast<long>(st.reused), MPI_COMM_WORLD);
+      const long tangent_answers = dealii::Utilities::MPI::sum(static_cast<long>(st.tangent_answers), MPI_COMM_WORLD);
       double dem_total = 0;
       for (double x : w)
         dem_total += x;
       const double dem_max_rank = dealii::Utilities::MPI::max(
         std::accumulate(st.wall_s.begin(), st.wall_s.end(), 0.0), MPI_COMM_WORLD);
       io::Json c;
-      if (root && !w.empty())
+      if (root && !w.empty() && !step_wall.empty())
         {
           auto median = [](std::vector<double> v) {
             std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
@@ -562,6 +726,17 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
           };
           const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           c.set("cell_updates", static_cast<long>(w.size()));
+          c.set("material_point_updates", static_cast<long>(w.size()) + reused + tangent_answers);
+          c.set("updates_reused", static_cast<long>(reused));
+          c.set("updates_answered_from_tangent", static_cast<long>(tangent_answers));
+          c.set("exact_rechecks", static_cast<long>(result.exact_rechecks));
+          c.set("failed_rechecks", static_cast<long>(result.failed_rechecks));
+          c.set("reuse_unchanged_increment", material.dem_cells->settings->reuse_unchanged_increment);
+          c.set("tangent_answer_tolerance", material.dem_cells->settings->tangent_answer_tolerance);
+          c.set("wall_s_per_load_step_median", median(step_wall));
+          c.set("wall_s_per_load_step_max", *std::max_element(step_wall.begin(), step_wall.end()));
+          c.set("wall_s_per_newton_iteration_median", median(iteration_wall));
+          c.set("wall_s_per_newton_iteration_max", *std::max_element(iteration_wall.begin(), iteration_wall.end()));
           c.set("cell_update_wall_s_median", median(w));
           c.set("cell_update_wall_s_max", *std::max_element(w.begin(), w.end()));
           c.set("dem_steps_per_update_median", median(n));
@@ -575,6 +750,23 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
         }
       r.set("dem_costs", c);
     }
+  {
+    // Load balancing: every repartition with the imbalance of the measured costs before and
+    // after it, and the measured imbalance of every step (before that step's repartition).
+    io::Json lb;
+    lb.set("interval", static_cast<long>(balance_interval));
+    lb.set("threshold", balance_threshold);
+    lb.set("repartitions", static_cast<long>(problem.balance_log().size()));
+    std::ostringstream events, per_step;
+    for (const auto &e : problem.balance_log())
+      events << (events.tellp() > 0 ? "; " : "") << "t=" << e.time << ": " << e.imbalance_before << " -> "
+             << e.imbalance_after;
+    for (const double x : measured_imbalance)
+      per_step << (per_step.tellp() > 0 ? " " : "") << x;
+    lb.set("events", events.str());
+    lb.set("measured_imbalance_per_step", per_step.str());
+    r.set("load_balancing", lb);
+  }
   io::Json timing;
   for (const auto &[section, seconds] : problem.timer().get_summary_data(dealii::TimerOutput::total_wall_time))
     timing.set(section + " [s]", seconds);

@@ -42,6 +42,21 @@ void declare_dem_cells(ParameterHandler &prm)
           "same times the secant ratio measured along the increment (clamped to [0.02, 1]), "
           "which follows relaxation and sliding; perturbation: finite differences of 6 extra "
           "cell runs.");
+  declare(prm, "reuse unchanged increment", "true", dealii::Patterns::Bool(),
+          "Exact shortcut: an update whose displacement-gradient increment is bit for bit the one "
+          "of the answer the point holds returns that answer without running the cell (the DEM is "
+          "deterministic); the committed state is the answer to a zero increment, so the first "
+          "assembly of each load step, at the committed configuration, runs no DEM. false: every "
+          "update runs the cell (a zero increment then runs 'minimum steps per update' and a "
+          "relaxation).");
+  declare(prm, "tangent answer tolerance", "0", Double(0.0, 1e-2),
+          "Approximation, off at 0: an update whose increment differs from that of the point's "
+          "last DEM answer in this load step by at most this strain (largest component of the "
+          "symmetric difference) [-] answers from that answer's stress and tangent without running "
+          "the cell. A converged step with any such answer is re-assembled with DEM updates only "
+          "and commits only if still converged, so committed states are always DEM states. "
+          "summary.json counts DEM runs, reused and tangent answers; the VTU fields dem_runs, "
+          "reused_answers and tangent_answers show which Gauss points ran the DEM.");
   declare(prm, "minimum coordination", "1", Double(0.0),
           "Below this many contacts per grain the cell has lost its network: the fallback tangent "
           "is used and the point is flagged (field fallback_tangent) [-].");
@@ -70,6 +85,8 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   h.relax.max_steps        = prm.get_integer("maximum relax steps");
   h.min_coordination       = prm.get_double("minimum coordination");
   h.fallback_modulus       = prm.get_double("fallback modulus");
+  settings->reuse_unchanged_increment = prm.get_bool("reuse unchanged increment");
+  settings->tangent_answer_tolerance  = prm.get_double("tangent answer tolerance");
   const std::string tangent = prm.get("tangent");
   settings->tangent = tangent == "network"          ? coupling::TangentKind::network
                     : tangent == "scaled-network"   ? coupling::TangentKind::scaled_network

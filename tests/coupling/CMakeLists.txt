@@ -13,3 +13,17 @@ add_test(NAME coupled_1_vs_2_ranks
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_ranks.sh $<TARGET_FILE:meniscus>
                  ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
 set_tests_properties(coupled_1_vs_2_ranks PROPERTIES LABELS "mpi")
+# Checkpoint faults (issue 8): kill -9 and restart, damaged/truncated/foreign-version
+# checkpoints, failing writes.
+foreach(t coupled_kill_restart coupled_checkpoint_fallback coupled_write_faults)
+  add_test(NAME ${t}
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/${t}.sh $<TARGET_FILE:meniscus>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
+  set_tests_properties(${t} PROPERTIES LABELS "regression")
+endforeach()
+# Cost-based repartitioning with cell-state migration: 1 vs 2 ranks, restart after a repartition.
+add_test(NAME coupled_balance_ranks
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_balance_ranks.sh $<TARGET_FILE:meniscus>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
+# about 2 minutes on 2 cores: long
+set_tests_properties(coupled_balance_ranks PROPERTIES LABELS "mpi;long")

@@ -11,12 +11,13 @@ printf 'set checkpoint interval = 3\n' >> "$work/case.prm"
 "$meniscus" bvp "$work/case.prm" > "$work/log1" 2>&1 || { cat "$work/log1"; exit 1; }
 cp "$work/out/history.csv" "$work/uninterrupted.csv"
 [ "$(wc -l < "$work/uninterrupted.csv")" = 5 ] || { echo "FAIL: expected 4 steps"; cat "$work/uninterrupted.csv"; exit 1; }
-ls "$work/out"/checkpoint.* > /dev/null || { echo "FAIL: no checkpoint written"; exit 1; }
+ls "$work/out"/checkpoint-000003.0.checkpoint "$work/out"/checkpoint.index > /dev/null || { echo "FAIL: no checkpoint written"; exit 1; }
 "$meniscus" bvp "$work/case.prm" --restart > "$work/log2" 2>&1 || { cat "$work/log2"; exit 1; }
 grep -q "restarting from the checkpoint" "$work/log2" || { echo "FAIL: did not restart"; cat "$work/log2"; exit 1; }
 if ! diff "$work/uninterrupted.csv" "$work/out/history.csv"; then echo "FAIL: restarted history differs"; exit 1; fi
-# a damaged checkpoint is refused with exit code 2, naming it
-for f in "$work/out"/checkpoint.*.checkpoint; do head -c 100 "$f" > "$f.cut"; mv "$f.cut" "$f"; done
+# a damaged checkpoint (the only set) is refused with exit code 2, naming it
+for f in "$work/out"/checkpoint-*.checkpoint; do head -c 100 "$f" > "$f.cut"; mv "$f.cut" "$f"; done
 set +e; "$meniscus" bvp "$work/case.prm" --restart > "$work/log3" 2>&1; rc=$?; set -e
 [ "$rc" = 2 ] || { echo "FAIL: damaged checkpoint gave exit $rc"; cat "$work/log3"; exit 1; }
+grep -q "checkpoint-000003.0.checkpoint is truncated" "$work/log3" || { echo "FAIL: message"; cat "$work/log3"; exit 1; }
 echo "ok: restart reproduces the uninterrupted history; damaged checkpoint refused"

@@ -1,6 +1,8 @@
 // The DEM material point: trial/commit/rollback semantics, exact state transfer, tangent.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "coupling/dem_material_point.h"
 #include "tests/dem/common.h"
 
@@ -96,6 +98,64 @@ TEST(DemMaterialPoint, LostNetworkGivesFlaggedFallback)
     for (int j = 0; j < 3; ++j)
       EXPECT_TRUE(std::isfinite(r.stress[i][j]));
   EXPECT_GT(r.tangent[0][0][0][0], 0.0);
-  const auto f = mp.field_values();
-  EXPECT_EQ(f.back(), 1.0); // fallback flag exposed as a field
+  const auto f     = mp.field_values();
+  const auto names = mp.field_names();
+  const auto it    = std::find(names.begin(), names.end(), "fallback_tangent [-]");
+  ASSERT_NE(it, names.end());
+  EXPECT_EQ(f[it - names.begin()], 1.0); // fallback flag exposed as a field
+}
+
+TEST(DemMaterialPoint, ZeroAndRepeatedIncrementsReuseTheirAnswer)
+{
+  // The committed state is the answer to a zero increment, and an increment equal bit for bit
+  // to the one of the answer held is answered by it: no DEM run, the same numbers.
+  DemMaterialPoint mp(settings(), dem::testing::loaded_packing());
+  const auto runs0 = dem_update_stats().wall_s.size();
+  const auto r0    = mp.update(fem::Tensor<2, 3>());
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs0); // no DEM run for H = 0
+  EXPECT_EQ((r0.stress - mp.stress()).norm(), 0.0);
+  const dem::Mat3 s0 = mp.committed_cell().stress();
+  EXPECT_EQ((coupling::to_eigen(fem::Tensor<2, 3>(r0.stress)) - 0.5 * (s0 + s0.transpose())).norm(), 0.0);
+  mp.commit(); // committing the zero increment keeps the committed cell
+  EXPECT_EQ((coupling::to_eigen(fem::Tensor<2, 3>(mp.stress())) - 0.5 * (s0 + s0.transpose())).norm(), 0.0);
+  const auto r1 = mp.update(compression(1e-4));
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + 1);
+  const auto r2 = mp.update(compression(1e-4));
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + 1); // reused
+  EXPECT_EQ((r1.stress - r2.stress).norm(), 0.0);
+  // without the switch the same increment runs the cell again, with the same result
+  auto s = std::make_shared<DemPointSettings>(*settings());
+  s->reuse_unchanged_increment = false;
+  DemMaterialPoint other(s, dem::testing::loaded_packing());
+  const auto r3 = other.update(compression(1e-4));
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + 2);
+  EXPECT_EQ((r1.stress - r3.stress).norm(), 0.0);
+}
+
+TEST(DemMaterialPoint, TangentAnswersAreNeverCommitted)
+{
+  auto s = std::make_shared<DemPointSettings>(*settings());
+  s->tangent_answer_tolerance = 1e-5;
+  DemMaterialPoint mp(s, dem::testing::loaded_packing());
+  const auto a = mp.update(compression(1e-4));
+  EXPECT_FALSE(mp.approximate());
+  fem::Tensor<2, 3> H = compression(1e-4);
+  H[1][1] -= 5e-6; // below the tolerance: answered from the tangent of the answer above
+  const auto b = mp.update(H);
+  EXPECT_TRUE(mp.approximate());
+  // sigma_a + C_a : d eps with d eps_yy = -5e-6 (tension positive, Voigt with tensor shears)
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(b.stress[i][j], a.stress[i][j] + a.tangent[i][j][1][1] * -5e-6, 1e-9 * std::abs(a.stress[1][1]));
+  EXPECT_THROW(mp.commit(), std::logic_error);
+  mp.set_exact(true);
+  const auto c = mp.update(H); // the forced re-check runs the cell
+  EXPECT_FALSE(mp.approximate());
+  EXPECT_NE((c.stress - b.stress).norm(), 0.0);
+  mp.commit();
+  EXPECT_EQ((mp.stress() - c.stress).norm(), 0.0);
+  H[1][1] -= 5e-5; // above the tolerance: a DEM run even when approximations are allowed
+  mp.set_exact(false);
+  mp.update(H);
+  EXPECT_FALSE(mp.approximate());
 }

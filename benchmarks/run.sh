@@ -4,11 +4,12 @@
 #   fem_scaling      assembly and solve time per Newton iteration, 1e4 and 1e5 dofs, 1 and 2 ranks
 #   seed_table1      the seed paper's 15-run shear-box campaign (+ periodic cell); --quick: small
 #   speed_vs_error   every fidelity knob of the cell test against its error, Pareto charts, report
+#   biaxial_512      the multiscale comparison case (512 DEM cells, 100 load steps) on 2 ranks
 # Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 name="${1:-}"
-[ -n "$name" ] || { sed -n '2,7p' "$0"; exit 2; }
+[ -n "$name" ] || { sed -n '2,8p' "$0"; exit 2; }
 shift
 scripts/setup.sh >/dev/null
 mkdir -p benchmarks/results
@@ -18,5 +19,18 @@ case "$name" in
   speed_vs_error) build/bin/bench_speed_vs_error benchmarks/results/speed_vs_error.json "$@" &&
     /usr/bin/python3 benchmarks/speed_vs_error/report.py benchmarks/results/speed_vs_error.json benchmarks/results ;;
   fem_scaling) mpiexec --allow-run-as-root --oversubscribe -np 2 build/bin/bench_fem_scaling "$@" ;;
-  *) echo "unknown benchmark '$name'"; sed -n '2,7p' "$0"; exit 2 ;;
+  biaxial_512)
+    # one real run on 2 ranks; every figure of the JSON comes from its summary.json and history.csv
+    # BIAXIAL_512_WALL_LIMIT=S: stop cleanly after the first load step ending after S seconds
+    # (the JSON then says completed = false and how far it got)
+    mkdir -p results; out=results/bvp/biaxial_512; prm=examples/bvp/biaxial_512.prm; t0=$(date +%s.%N)
+    if [ -n "${BIAXIAL_512_WALL_LIMIT:-}" ]; then
+      { cat "$prm"; echo "set maximum wall time = $BIAXIAL_512_WALL_LIMIT"; } > results/biaxial_512_limited.prm
+      prm=results/biaxial_512_limited.prm
+    fi
+    mpiexec --allow-run-as-root --oversubscribe -np 2 "${BUILD_DIR:-build}/bin/meniscus" bvp "$prm" "$@" \
+      > results/biaxial_512.log 2>&1 || { tail -30 results/biaxial_512.log; exit 1; }
+    wall=$(python3 -c "import time,sys; print(time.time() - float(sys.argv[1]))" "$t0")
+    /usr/bin/python3 benchmarks/biaxial_512/make_json.py "$out" "$wall" benchmarks/results/biaxial_512.json "$prm" ;;
+  *) echo "unknown benchmark '$name'"; sed -n '2,8p' "$0"; exit 2 ;;
 esac

@@ -523,7 +523,7 @@ void PeriodicCell::build_list()
                        " m along lattice vector " + std::to_string(k) +
                        " is below the interaction cut-off " + std::to_string(cut) +
                        " m (largest diameter + bridge range + skin); use more grains");
-      nb[k] = std::min(64, static_cast<int>(height / cut));
+      nb[k] = static_cast<int>(std::min(64.0, height / cut)); // in double: height / cut may exceed any int
     }
   const Mat3 hinv = h.inverse();
   std::vector<int> bin_of(n);

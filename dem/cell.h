@@ -123,7 +123,7 @@ public:
 
   /// Stable time step estimate sqrt(m_min / k_n) [s] (the collision time is pi times it).
   double critical_time_step() const;
-  /// Sets dt = factor * sqrt(m_min / k_n). A factor above 0.3 is refused unless forced:
+  /// Sets dt = factor * sqrt(m_min / k_n). A factor above 0.5 is refused unless forced:
   /// leapfrog on the stiffest pair is stable up to 2 sqrt(m_eff/k) but accuracy of dissipation
   /// and of the tangential springs degrades well before.
   void set_time_step_factor(double factor, bool force = false);

@@ -1,4 +1,5 @@
 #include "fem/boundary_problems.h"
+#include "fem/user_message.h"
 
 #include <deal.II/grid/grid_generator.h>
 #include <deal.II/grid/grid_in.h>
@@ -49,7 +50,15 @@ void read_mesh(dealii::Triangulation<dim> &tria, const std::string &file)
     throw std::invalid_argument("mesh file = '" + file + "' cannot be opened");
   dealii::GridIn<dim> grid_in;
   grid_in.attach_triangulation(tria);
-  grid_in.read_msh(in);
+  try
+    {
+      grid_in.read_msh(in);
+    }
+  catch (const std::exception &e)
+    {
+      throw std::invalid_argument("mesh file = '" + file + "' is not a Gmsh mesh this reader accepts: " +
+                                  user_message(e));
+    }
 }
 
 template <int dim>

@@ -10,6 +10,7 @@
 
 #include "coupling/app/command.h"
 #include "coupling/app/output.h"
+#include "fem/user_message.h"
 #include "dem/types.h"
 
 using namespace meniscus;
@@ -32,22 +33,7 @@ void print_help(const std::vector<app::Command> &commands)
   std::cout << "\nExit codes: 0 success, 1 failure during the run, 2 bad input.\n";
 }
 
-// deal.II's what() carries file, line and a stack trace meant for developers; a user needs the
-// "additional information" part only.
-std::string user_message(const std::exception &e)
-{
-  if (const auto *d = dynamic_cast<const dealii::ExceptionBase *>(&e))
-    {
-      std::ostringstream os;
-      d->print_info(os);
-      std::string s = os.str();
-      while (!s.empty() && (s.back() == '\n' || s.back() == ' '))
-        s.pop_back();
-      const auto first = s.find_first_not_of(" \n");
-      return first == std::string::npos ? std::string(d->get_exc_name()) : s.substr(first);
-    }
-  return e.what();
-}
+using fem::user_message;
 } // namespace
 
 int main(int argc, char **argv)

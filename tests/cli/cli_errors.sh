@@ -93,6 +93,11 @@ expect 0 "warning: subsection 'Material', water content = 0.08 is above 0.05, th
 grep -q '"message": "subsection .Material., water content = 0.08 is above 0.05' "$work/wet/summary.json" || { echo "FAIL: pendular warning missing from summary.json"; fails=$((fails+1)); }
 expect 0 "rve: " -- "$meniscus" rve "$(p dry_ok.prm "set output directory = $work/wet2\nset progress = false\nset number of stages = 0\nsubsection Packing\n  set number of grains = 20\nend\nsubsection Material\n  set water content = 0.05\nend\n")"
 if grep -q "pendular" "$work/wet2/summary.json"; then echo "FAIL: warning at w = 0.05, inside the pendular range"; fails=$((fails+1)); fi
+# A mesh file that does not parse (bvp): bad input naming the file; an earlier summary stays.
+printf '$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\nnot numbers\n' > "$work/bad.msh"
+mkdir -p "$work/mesh_out" && echo '{"earlier": true}' > "$work/mesh_out/summary.json"
+expect 2 "mesh file = '$work/bad.msh' is not a Gmsh mesh this reader accepts" -- "$meniscus" bvp "$(p badmesh.prm "set output directory = $work/mesh_out\nsubsection Problem\n  set mesh file = $work/bad.msh\nend\n")"
+grep -q earlier "$work/mesh_out/summary.json" || { echo "FAIL: earlier summary.json overwritten by a refused mesh"; fails=$((fails+1)); }
 
 echo "$fails failure(s)"
 [ "$fails" = 0 ]

@@ -59,7 +59,7 @@ struct Grains
   double      mean_net_force() const;
   /// Renumbers the grains along a Morton (Z-order) curve of the cell with lattice h, so that
   /// grains near in space are near in memory: the pair loop then reads its neighbours from
-  /// cache (20 % faster at 8000 grains). Only for grains that no pair list refers to yet.
+  /// cache. Only for grains that no pair list refers to yet.
   void        sort_spatially(const Mat3 &h);
 };
 

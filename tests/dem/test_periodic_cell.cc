@@ -14,27 +14,12 @@ namespace
 {
 double stress_scale(const PeriodicCell &c) { return std::abs(mean_pressure(c.stress())); }
 
-// Every image pair within `cut` of each other, by brute force over image shifts n in
-// [-K, K]^3 of the lattice `h` (any basis of the lattice will do if K is large enough).
-std::set<std::tuple<int, int, long, long, long>> brute_force_pairs(const PeriodicCell &c, const Mat3 &h, int K,
-                                                                  double extra)
+// Identifies an image pair by its Cartesian branch, rounded to 1 nm (basis independent).
+std::set<std::tuple<int, int, long, long, long>> keyed(const std::multimap<std::pair<int, int>, Vec3> &pairs)
 {
   std::set<std::tuple<int, int, long, long, long>> out;
-  const auto &g = c.grains;
-  for (std::size_t i = 0; i < g.size(); ++i)
-    for (std::size_t j = i + 1; j < g.size(); ++j)
-      for (int a = -K; a <= K; ++a)
-        for (int b = -K; b <= K; ++b)
-          for (int d = -K; d <= K; ++d)
-            {
-              const Vec3 l = g.x[j] + h * Vec3(a, b, d) - g.x[i];
-              const double lim = g.r[i] + g.r[j] + extra;
-              if (l.squaredNorm() < lim * lim)
-                {
-                  // identify the image by its Cartesian branch, rounded (basis independent)
-                  out.emplace(int(i), int(j), std::lround(l[0] * 1e9), std::lround(l[1] * 1e9), std::lround(l[2] * 1e9));
-                }
-            }
+  for (const auto &[ij, l] : pairs)
+    out.emplace(ij.first, ij.second, std::lround(l[0] * 1e9), std::lround(l[1] * 1e9), std::lround(l[2] * 1e9));
   return out;
 }
 
@@ -170,7 +155,7 @@ TEST(PeriodicCell, NeighbourSearchMatchesBruteForceAtLargeShear)
               EXPECT_LT((M - M.array().round().matrix()).norm(), 1e-6);
               c.rebuild_neighbours();
               const double extra = 0.5 * 0.15 * 2 * 1e-3 * 0.5; // well inside the skin
-              const auto bf = brute_force_pairs(c, F * h0, variant == 0 ? 12 : 8, extra);
+              const auto bf = keyed(brute_force_pairs(c, F * h0, variant == 0 ? 12 : 8, extra));
               const auto ls = listed_pairs(c, extra);
               EXPECT_EQ(bf, ls) << "variant " << variant << " step " << k;
             }

@@ -23,26 +23,6 @@ using namespace meniscus::dem::testing;
 
 namespace
 {
-/// Every pair (i < j, any periodic image) whose surface gap is below `gap_limit` [m], found by
-/// brute force over image shifts in [-K, K]^3 of the lattice basis `h`, as (i, j) -> branches.
-std::multimap<std::pair<int, int>, Vec3> brute_force_close_pairs(const PeriodicCell &c, int K, double gap_limit)
-{
-  std::multimap<std::pair<int, int>, Vec3> out;
-  const auto &g = c.grains;
-  for (std::size_t i = 0; i < g.size(); ++i)
-    for (std::size_t j = i + 1; j < g.size(); ++j)
-      for (int a = -K; a <= K; ++a)
-        for (int b = -K; b <= K; ++b)
-          for (int d = -K; d <= K; ++d)
-            {
-              const Vec3   l   = g.x[j] + c.h * Vec3(a, b, d) - g.x[i];
-              const double lim = g.r[i] + g.r[j] + gap_limit;
-              if (l.squaredNorm() < lim * lim)
-                out.emplace(std::make_pair(int(i), int(j)), l);
-            }
-  return out;
-}
-
 /// Number of brute-force pairs that the cell's current Verlet list does not hold (same grains,
 /// same branch vector to 1e-9 of the grain size: the image is identified by its geometry, so
 /// the check does not depend on the lattice basis the cell uses internally).
@@ -316,7 +296,7 @@ TEST(HardCases, DiameterRatioTenPacking)
   // scale: 2e-2 of p (the bound of test_periodic_cell.cc).
   EXPECT_LT((sigma - sigma.transpose()).norm(), 2e-2 * p);
   // Every touching pair (gap < 0) and every pair within the skin is in the list.
-  const auto bf = brute_force_close_pairs(c, 1, 0.0);
+  const auto bf = brute_force_pairs(c, c.h, 1, 0.0);
   ASSERT_GT(bf.size(), c.grains.size()); // jammed: more contacts than grains
   EXPECT_EQ(missing_from_list(c, bf), 0);
 }
@@ -540,7 +520,7 @@ void check_large_shear(double gamma_total, double strain_per_step, int check_eve
       if (k % check_every == check_every - 1)
         {
           ASSERT_TRUE(all_finite(c)) << "step " << k;
-          const auto bf = brute_force_close_pairs(c, 2, c.interaction_range());
+          const auto bf = brute_force_pairs(c, c.h, 2, c.interaction_range());
           const int m = missing_from_list(c, bf);
           missing += m;
           ++checks;

@@ -13,4 +13,4 @@ add_library(dem STATIC
 target_include_directories(dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dem PUBLIC Eigen3::Eigen)
 # -fno-math-errno lets sqrt compile to one instruction (no errno branch); results unchanged.
-target_compile_options(dem PRIVATE $<$<CONFIG:Release>:-O3> -fno-math-errno)
+target_compile_options(dem PRIVATE $<$<CONFIG:Release>:-O3> -fno-math-errno -fno-trapping-math -fopenmp-simd)

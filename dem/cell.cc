@@ -25,6 +25,113 @@ std::uint64_t pair_key(std::int64_t i, std::int64_t j, const std::array<long, 3>
     key |= static_cast<std::uint64_t>(n[k] + 8) << (4 * k);
   return key;
 }
+/// Pairs per batch of the force kernel: its columns (about 30 doubles per pair) stay in L1.
+/// One batch of interacting pairs, stored by columns so that the laws vectorise over pairs.
+struct alignas(64) PairBatch
+{
+  static constexpr std::size_t size = 32;
+  // In: branch vector l = x_j + h n - x_i, radii, v_j - v_i, angular velocities, damping, and
+  // the Cundall-Strack spring (updated in place).
+  double b[3][size], ri[size], rj[size], dv[3][size], wi[3][size], wj[3][size], gn[size], u[3][size];
+  // Out: contact force on j, torque increments of i and j, unit normal, gap, sliding (0 or 1).
+  double f[3][size], ti[3][size], tj[3][size], n[3][size], gap[size], slide[size];
+};
+
+/// The step's constants of the contact laws (D and W row-major).
+struct BatchLaws
+{
+  double D[9], W[9], k_n, mu, k_t, g_t, dt, inv_dt;
+};
+
+/// Sums over contacts: sum f (x) l (row-major), stiffness numerators, normal forces, counts.
+struct BatchSums
+{
+  double fb[9] = {}, stiffness[6] = {}, normal_force = 0.0, contacts = 0.0, sliding = 0.0;
+};
+
+/// The contact laws on one batch: normal spring-dashpot and the tangential law, for the pairs in
+/// contact (gap < 0); a pair held only by its bridge gets zero contact force here. No branch
+/// depends on a pair, so the loop runs as SIMD over pairs; the sums are SIMD reductions (their
+/// order is fixed by the batch layout, so runs stay reproducible bit for bit).
+template <TangentialLaw tangential, bool stiffness>
+void contact_batch(PairBatch &B, std::size_t nb, const BatchLaws &c, BatchSums &out)
+{
+  const double *D = c.D, *W = c.W;
+  const double k_n = c.k_n, mu = c.mu, k_t = c.k_t, g_t = c.g_t, dt = c.dt, inv_dt = c.inv_dt;
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0, s6 = 0, s7 = 0, s8 = 0;
+  double k0 = 0, k1 = 0, k2 = 0, k3 = 0, k4 = 0, k5 = 0, sum_fn = 0, n_touch = 0, n_slide = 0;
+#pragma omp simd reduction(+ : s0, s1, s2, s3, s4, s5, s6, s7, s8, k0, k1, k2, k3, k4, k5, sum_fn, n_touch, n_slide)
+  for (std::size_t k = 0; k < nb; ++k)
+    {
+      const double b0 = B.b[0][k], b1 = B.b[1][k], b2 = B.b[2][k];
+      const double d2 = b0 * b0 + b1 * b1 + b2 * b2;
+      const double d  = std::sqrt(d2);
+      const double id = 1.0 / d;
+      const law::Xyz n{b0 * id, b1 * id, b2 * id};
+      const double gap   = d - (B.ri[k] + B.rj[k]);
+      const bool   touch = gap < 0.0;
+      // Lever arms meet at one point (l_i + l_j = |l|): rigid motions give zero v_rel.
+      const double li = B.ri[k] + 0.5 * gap, lj = B.rj[k] + 0.5 * gap;
+      const double a0 = li * B.wi[0][k] + lj * B.wj[0][k];
+      const double a1 = li * B.wi[1][k] + lj * B.wj[1][k];
+      const double a2 = li * B.wi[2][k] + lj * B.wj[2][k];
+      const double v0 = B.dv[0][k] + (D[0] * b0 + D[1] * b1 + D[2] * b2) - (a1 * n.z - a2 * n.y);
+      const double v1 = B.dv[1][k] + (D[3] * b0 + D[4] * b1 + D[5] * b2) - (a2 * n.x - a0 * n.z);
+      const double v2 = B.dv[2][k] + (D[6] * b0 + D[7] * b1 + D[8] * b2) - (a0 * n.y - a1 * n.x);
+      const double vn = v0 * n.x + v1 * n.y + v2 * n.z;
+      const double fn = touch ? law::normal_spring_dashpot(k_n, B.gn[k], gap, vn) : 0.0;
+      const law::Xyz vs{v0 - vn * n.x, v1 - vn * n.y, v2 - vn * n.z};
+      law::Xyz ft;
+      double   slide; // 0 or 1: bools combined by '&&' or '&' stop GCC's vectoriser
+      if constexpr (tangential == TangentialLaw::cundall_strack)
+        {
+          // The spring turns with the cell spin (W is zero without one: u is then unchanged).
+          const double u0 = B.u[0][k], u1 = B.u[1][k], u2 = B.u[2][k];
+          law::Xyz u{u0 + dt * (W[0] * u0 + W[1] * u1 + W[2] * u2), u1 + dt * (W[3] * u0 + W[4] * u1 + W[5] * u2),
+                     u2 + dt * (W[6] * u0 + W[7] * u1 + W[8] * u2)};
+          slide = law::cundall_strack(k_t, mu, fn, n, vs, dt, u, ft) ? 1.0 : 0.0;
+          B.u[0][k] = u.x, B.u[1][k] = u.y, B.u[2][k] = u.z;
+        }
+      else
+        {
+          ft    = law::viscous_coulomb(g_t, mu, fn, vs);
+          const double ft2 = ft.x * ft.x + ft.y * ft.y + ft.z * ft.z, cap2 = (mu * fn) * (mu * fn) * (1.0 - 1e-12);
+          slide = (fn > 0.0 ? 1.0 : 0.0) * (ft2 >= cap2 ? 1.0 : 0.0);
+        }
+      slide = touch ? slide : 0.0;
+      ft = {touch ? ft.x : 0.0, touch ? ft.y : 0.0, touch ? ft.z : 0.0};
+      const double F0 = fn * n.x + ft.x, F1 = fn * n.y + ft.y, F2 = fn * n.z + ft.z;
+      B.f[0][k] = F0, B.f[1][k] = F1, B.f[2][k] = F2;
+      B.n[0][k] = n.x, B.n[1][k] = n.y, B.n[2][k] = n.z;
+      const double x0 = n.y * ft.z - n.z * ft.y, x1 = n.z * ft.x - n.x * ft.z, x2 = n.x * ft.y - n.y * ft.x;
+      B.ti[0][k] = -li * x0, B.ti[1][k] = -li * x1, B.ti[2][k] = -li * x2;
+      B.tj[0][k] = -lj * x0, B.tj[1][k] = -lj * x1, B.tj[2][k] = -lj * x2;
+      B.gap[k]   = gap;
+      B.slide[k] = slide;
+      s0 += F0 * b0, s1 += F0 * b1, s2 += F0 * b2;
+      s3 += F1 * b0, s4 += F1 * b1, s5 += F1 * b2;
+      s6 += F2 * b0, s7 += F2 * b1, s8 += F2 * b2;
+      if constexpr (stiffness)
+        {
+          // Instantaneous response to a one-step strain increment: spring and dashpot.
+          const double kd = touch ? (k_n + B.gn[k] * inv_dt) * d2 : 0.0;
+          const double q0 = n.x * n.x, q1 = n.y * n.y, q2 = n.z * n.z;
+          k0 += kd * q0 * q0, k1 += kd * q1 * q1, k2 += kd * q2 * q2;
+          k3 += kd * q1 * q2, k4 += kd * q0 * q2, k5 += kd * q0 * q1;
+        }
+      sum_fn += fn;
+      n_touch += touch ? 1.0 : 0.0;
+      n_slide += slide;
+    }
+  const double s[9] = {s0, s1, s2, s3, s4, s5, s6, s7, s8}, kk[6] = {k0, k1, k2, k3, k4, k5};
+  for (int e = 0; e < 9; ++e)
+    out.fb[e] += s[e];
+  for (int e = 0; e < 6; ++e)
+    out.stiffness[e] += kk[e];
+  out.normal_force += sum_fn;
+  out.contacts += n_touch;
+  out.sliding += n_slide;
+}
 } // namespace
 
 void Grains::add(const Vec3 &pos, double radius, double density)
@@ -205,128 +312,137 @@ void PeriodicCell::compute_forces()
   // The spin of the cell is carried by the lattice; grains' angular velocities are fluctuations
   // about it. The relative velocity at a contact therefore sees only the stretching D of the
   // affine field, and a rigid rotation of the cell produces no sliding.
-  const Mat3   D      = 0.5 * (L + L.transpose());
-  const Mat3   W      = 0.5 * (L - L.transpose());
-  const bool   spin   = W.squaredNorm() > 0.0;
-  const double k_n    = material.normal_stiffness;
-  const double mu     = material.friction;
-  const double k_t    = material.tangential_stiffness;
-  const double g_t    = material.tangential_viscosity;
-  const double step   = dt;
-  const double inv_dt = 1.0 / dt;
-  const bool   need_stiffness = compute_stiffness;
+  BatchLaws laws;
+  const Mat3 D = 0.5 * (L + L.transpose());
+  const Mat3 W = 0.5 * (L - L.transpose());
+  for (int c = 0; c < 3; ++c)
+    for (int e = 0; e < 3; ++e)
+      {
+        laws.D[3 * c + e] = D(c, e);
+        laws.W[3 * c + e] = W(c, e);
+      }
+  laws.k_n    = material.normal_stiffness;
+  laws.mu     = material.friction;
+  laws.k_t    = material.tangential_stiffness;
+  laws.g_t    = material.tangential_viscosity;
+  laws.dt     = dt;
+  laws.inv_dt = 1.0 / dt;
+  const double *v = g.v.data()->data(), *w = g.w.data()->data();
+  double *f = g.f.data()->data(), *t = g.t.data()->data();
 
-  Mat3 s_contact = Mat3::Zero(), s_capillary = Mat3::Zero();
-  double st[6] = {0, 0, 0, 0, 0, 0};
-  double sum_f = 0.0;
-  std::int64_t n_contacts = 0, n_bridges = 0, n_sliding = 0;
+  BatchSums sums;
+  double s_cap[9] = {};
+  std::int64_t n_bridges = 0;
+  PairBatch B;
 
-  // Pass 2: the interacting pairs, in list order (the same summation order as one pass).
-  for (std::size_t a = 0; a < n_active; ++a)
+  // Pass 2, in batches of interacting pairs: gather their grains into the batch's columns, run
+  // the laws on the columns in a loop without branches (vectorised: the laws are selects), and
+  // scatter forces, torques and history back in list order.
+  for (std::size_t a0 = 0; a0 < n_active; a0 += PairBatch::size)
     {
-      const std::size_t p = active_[a];
-      Pair &P = pairs_[p];
-      const Vec3   b    = g.x[P.j] + shift_table_[P.shift] - g.x[P.i];
-      const double d2   = b.squaredNorm();
-      const double rsum = r[P.i] + r[P.j];
-      const double d    = std::sqrt(d2);
-      const Vec3   nrm  = b * (1.0 / d);
-      const double gap  = d - rsum;
-      Vec3 force = Vec3::Zero(); // on j
-
-      if (gap < 0.0)
+      const std::size_t nb = std::min(PairBatch::size, n_active - a0);
+      for (std::size_t k = 0; k < nb; ++k)
         {
-          if (!(P.state & Pair::in_contact))
-            P.u_t.setZero(); // a new contact
-          // Lever arms meet at one point (l_i + l_j = |b|): rigid motions give zero v_rel.
-          const double li   = r[P.i] + 0.5 * gap;
-          const double lj   = r[P.j] + 0.5 * gap;
-          const Vec3   vrel = g.v[P.j] - g.v[P.i] + D * b - (li * g.w[P.i] + lj * g.w[P.j]).cross(nrm);
-          const double vn   = vrel.dot(nrm);
-          const double fn   = law::normal_spring_dashpot(k_n, P.gamma_n, gap, vn);
-          const Vec3   vs   = vrel - vn * nrm;
-          Vec3 ft;
-          bool slide;
-          if constexpr (tangential == TangentialLaw::cundall_strack)
+          const Pair   &P  = pairs_[active_[a0 + k]];
+          const double *xi = x + 3 * P.i, *xj = x + 3 * P.j, *s = shift_table_[P.shift].data();
+          const double *vi = v + 3 * P.i, *vj = v + 3 * P.j, *wi = w + 3 * P.i, *wj = w + 3 * P.j;
+          // A new contact starts its spring from zero.
+          const bool was_touching = P.state & Pair::in_contact;
+          for (int c = 0; c < 3; ++c)
             {
-              if (spin)
-                P.u_t += step * (W * P.u_t);
-              slide = law::cundall_strack(k_t, mu, fn, nrm, vs, step, P.u_t, ft);
+              B.b[c][k]  = xj[c] + s[c] - xi[c];
+              B.dv[c][k] = vj[c] - vi[c];
+              B.wi[c][k] = wi[c];
+              B.wj[c][k] = wj[c];
+              if constexpr (tangential == TangentialLaw::cundall_strack)
+                B.u[c][k] = was_touching ? P.u_t[c] : 0.0;
+            }
+          B.ri[k] = r[P.i];
+          B.rj[k] = r[P.j];
+          B.gn[k] = P.gamma_n;
+        }
+
+      if (compute_stiffness)
+        contact_batch<tangential, true>(B, nb, laws, sums);
+      else
+        contact_batch<tangential, false>(B, nb, laws, sums);
+
+      for (std::size_t k = 0; k < nb; ++k)
+        {
+          const std::size_t p = active_[a0 + k];
+          Pair &P = pairs_[p];
+          const double gap = B.gap[k];
+          if (gap < 0.0)
+            {
+              P.state = static_cast<std::uint8_t>((P.state & Pair::has_bridge) | Pair::in_contact |
+                                                  (B.slide[k] != 0.0 ? Pair::sliding : 0));
+              if constexpr (tangential == TangentialLaw::cundall_strack)
+                P.u_t = Vec3(B.u[0][k], B.u[1][k], B.u[2][k]);
             }
           else
-            {
-              ft    = law::viscous_coulomb(g_t, mu, fn, vs);
-              slide = ft.squaredNorm() >= (mu * fn) * (mu * fn) * (1.0 - 1e-12) && fn > 0.0;
-            }
-          P.state = static_cast<std::uint8_t>((P.state & Pair::has_bridge) | Pair::in_contact |
-                                              (slide ? Pair::sliding : 0));
-          force = fn * nrm + ft;
-          const Vec3 nxf = nrm.cross(ft);
-          g.t[P.i] -= li * nxf;
-          g.t[P.j] -= lj * nxf;
-          s_contact.noalias() -= force * b.transpose();
-          if (need_stiffness)
-            {
-              // Instantaneous response to a one-step strain increment: spring and dashpot.
-              const double kd = (k_n + P.gamma_n * inv_dt) * d2;
-              const Vec3   n2 = nrm.cwiseProduct(nrm);
-              st[0] += kd * n2[0] * n2[0];
-              st[1] += kd * n2[1] * n2[1];
-              st[2] += kd * n2[2] * n2[2];
-              st[3] += kd * n2[1] * n2[2];
-              st[4] += kd * n2[0] * n2[2];
-              st[5] += kd * n2[0] * n2[1];
-            }
-          sum_f += fn;
-          ++n_contacts;
-          n_sliding += slide;
-        }
-      else
-        P.state &= Pair::has_bridge;
+            P.state &= Pair::has_bridge;
+          double F[3] = {B.f[0][k], B.f[1][k], B.f[2][k]}; // on j
 
-      if constexpr (wet)
-        {
-          Bridge &B = bridges_[p];
-          if (P.state & Pair::has_bridge)
+          if constexpr (wet)
             {
-              if (gap > B.law.rupture_distance)
+              Bridge &Br = bridges_[p];
+              const double rsum = B.ri[k] + B.rj[k];
+              if (P.state & Pair::has_bridge)
                 {
-                  water.free += B.volume;
-                  B.volume = 0.0;
-                  P.state &= ~Pair::has_bridge;
-                  ++water.ruptured;
+                  if (gap > Br.law.rupture_distance)
+                    {
+                      water.free += Br.volume;
+                      Br.volume = 0.0;
+                      P.state &= ~Pair::has_bridge;
+                      ++water.ruptured;
+                    }
+                }
+              else if (gap <= 0.0 && water.share > 0.0 && water.free >= water.share * rsum)
+                {
+                  Br.volume = water.share * rsum;
+                  water.free -= Br.volume;
+                  Br.law = law::soulie_bridge(B.ri[k], B.rj[k], Br.volume, material.surface_tension,
+                                              material.contact_angle);
+                  P.state |= Pair::has_bridge;
+                  ++water.formed;
+                }
+              if (P.state & Pair::has_bridge)
+                {
+                  const double fc = law::capillary_force(Br.law, gap);
+                  for (int c = 0; c < 3; ++c)
+                    {
+                      const double fcc = fc * B.n[c][k];
+                      for (int e = 0; e < 3; ++e)
+                        s_cap[3 * c + e] -= fcc * B.b[e][k];
+                      F[c] += fcc;
+                    }
+                  ++n_bridges;
                 }
             }
-          else if (gap <= 0.0 && water.share > 0.0 && water.free >= water.share * rsum)
+          double *fi = f + 3 * P.i, *fj = f + 3 * P.j, *ti = t + 3 * P.i, *tj = t + 3 * P.j;
+          for (int c = 0; c < 3; ++c)
             {
-              B.volume = water.share * rsum;
-              water.free -= B.volume;
-              B.law = law::soulie_bridge(r[P.i], r[P.j], B.volume, material.surface_tension,
-                                         material.contact_angle);
-              P.state |= Pair::has_bridge;
-              ++water.formed;
-            }
-          if (P.state & Pair::has_bridge)
-            {
-              const Vec3 fc = law::capillary_force(B.law, gap) * nrm;
-              s_capillary.noalias() -= fc * b.transpose();
-              force += fc;
-              ++n_bridges;
+              fj[c] += F[c];
+              fi[c] -= F[c];
+              ti[c] += B.ti[c][k];
+              tj[c] += B.tj[c][k];
             }
         }
-      g.f[P.j] += force;
-      g.f[P.i] -= force;
     }
 
   const double inv_v = 1.0 / volume();
-  stress_contact_    = s_contact * inv_v;
-  stress_capillary_  = s_capillary * inv_v;
+  for (int c = 0; c < 3; ++c)
+    for (int e = 0; e < 3; ++e)
+      {
+        stress_contact_(c, e)   = -sums.fb[3 * c + e] * inv_v;
+        stress_capillary_(c, e) = s_cap[3 * c + e] * inv_v;
+      }
   for (int k = 0; k < 6; ++k)
-    stiffness_[k] = st[k] * inv_v;
-  sum_contact_force_ = sum_f;
-  n_contacts_ = n_contacts;
+    stiffness_[k] = sums.stiffness[k] * inv_v;
+  sum_contact_force_ = sums.normal_force;
+  n_contacts_ = static_cast<std::int64_t>(sums.contacts);
   n_bridges_  = n_bridges;
-  n_sliding_  = n_sliding;
+  n_sliding_  = static_cast<std::int64_t>(sums.sliding);
 }
 
 template <bool damped, bool kinetic>

@@ -52,17 +52,32 @@ inline double normal_spring_dashpot(double k_n, double gamma_n, double gap, doub
   return std::max(0.0, -k_n * gap - gamma_n * v_n);
 }
 
+/// Three Cartesian components as plain scalars, for the batched pair kernels: GCC vectorises a
+/// loop over pairs only when no per-pair array (Vec3's storage is one) lives in its body.
+struct Xyz
+{
+  double x, y, z;
+};
+
+inline Xyz  to_xyz(const Vec3 &v) { return {v[0], v[1], v[2]}; }
+inline Vec3 to_vec3(const Xyz &v) { return {v.x, v.y, v.z}; }
+
 /// Viscous-regularised Coulomb friction, seed paper eq. 2:
 ///   f_t = -min(gamma_t |v_s|, mu f_n) v_s / |v_s|
 /// (opposing the sliding velocity v_s at the contact point). No spring, hence no memory.
-/// Returns the force on grain j when v_s is j's velocity relative to i.
+/// Returns the force on grain j when v_s is j's velocity relative to i. No branches: the
+/// batched pair loop vectorises with it.
+inline Xyz viscous_coulomb(double gamma_t, double mu, double f_n, const Xyz &v_s)
+{
+  const double speed     = std::sqrt(v_s.x * v_s.x + v_s.y * v_s.y + v_s.z * v_s.z);
+  const double magnitude = std::min(gamma_t * speed, mu * f_n);
+  const double factor    = speed > 0.0 ? -magnitude / speed : 0.0;
+  return {factor * v_s.x, factor * v_s.y, factor * v_s.z};
+}
+
 inline Vec3 viscous_coulomb(double gamma_t, double mu, double f_n, const Vec3 &v_s)
 {
-  const double speed = v_s.norm();
-  if (speed <= 0.0)
-    return Vec3::Zero();
-  const double magnitude = std::min(gamma_t * speed, mu * f_n);
-  return (-magnitude / speed) * v_s;
+  return to_vec3(viscous_coulomb(gamma_t, mu, f_n, to_xyz(v_s)));
 }
 
 /// Cundall & Strack (Geotechnique 29, 1979) incremental tangential spring with a Coulomb cap.
@@ -70,24 +85,33 @@ inline Vec3 viscous_coulomb(double gamma_t, double mu, double f_n, const Vec3 &v
 /// tangent plane (the plane turns with the pair; the length lost is second order in the
 /// rotation per step, and the caller rotates u_t with the cell spin), then
 ///   u_t += v_s dt,   f_t = -k_t u_t,   |f_t| <= mu f_n  (u_t shortened on the cap).
-/// Returns true when the contact slides. u_t is the pair's history.
+/// Returns true when the contact slides. u_t is the pair's history. The cap is a select, not a
+/// branch (batched pair loops vectorise with it); a cap of zero clears the spring.
+inline bool cundall_strack(double k_t, double mu, double f_n, const Xyz &n, const Xyz &v_s, double dt,
+                           Xyz &u_t, Xyz &f_t)
+{
+  const double un = n.x * u_t.x + n.y * u_t.y + n.z * u_t.z;
+  u_t.x = u_t.x - un * n.x + dt * v_s.x;
+  u_t.y = u_t.y - un * n.y + dt * v_s.y;
+  u_t.z = u_t.z - un * n.z + dt * v_s.z;
+  const double f2    = k_t * k_t * (u_t.x * u_t.x + u_t.y * u_t.y + u_t.z * u_t.z);
+  const double f_max = mu * f_n;
+  const bool   slide = f2 > f_max * f_max;
+  // On the cone exactly: shorten the spring so that |f_t| = mu f_n.
+  const double scale = slide ? f_max / std::sqrt(f2) : 1.0;
+  u_t = {scale * u_t.x, scale * u_t.y, scale * u_t.z};
+  f_t = {-k_t * u_t.x, -k_t * u_t.y, -k_t * u_t.z};
+  return slide;
+}
+
 inline bool cundall_strack(double k_t, double mu, double f_n, const Vec3 &n, const Vec3 &v_s,
                            double dt, Vec3 &u_t, Vec3 &f_t)
 {
-  u_t -= n.dot(u_t) * n;
-  u_t += dt * v_s;
-  const double f2    = k_t * k_t * u_t.squaredNorm();
-  const double f_max = mu * f_n;
-  if (f2 > f_max * f_max)
-    {
-      // A Coulomb cap of zero (no normal force) clears the spring; otherwise shorten it so the
-      // force sits exactly on the cone.
-      u_t *= f_max / std::sqrt(f2);
-      f_t = -k_t * u_t;
-      return true;
-    }
-  f_t = -k_t * u_t;
-  return false;
+  Xyz u = to_xyz(u_t), f;
+  const bool slide = cundall_strack(k_t, mu, f_n, to_xyz(n), to_xyz(v_s), dt, u, f);
+  u_t = to_vec3(u);
+  f_t = to_vec3(f);
+  return slide;
 }
 
 /// Coefficients of the Soulie et al. (Int. J. Numer. Anal. Meth. Geomech. 30, 2006) capillary

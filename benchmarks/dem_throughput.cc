@@ -107,7 +107,16 @@ int main(int argc, char **argv)
     }
   std::vector<std::size_t> sizes;
   for (int k = 2; k < argc; ++k)
-    sizes.push_back(std::strtoul(argv[k], nullptr, 10));
+    {
+      char *end = nullptr;
+      const unsigned long n = std::strtoul(argv[k], &end, 10);
+      if (end == argv[k] || *end != '\0' || n < 2)
+        {
+          std::fprintf(stderr, "%s: size '%s' is not allowed: a number of grains >= 2\n", argv[0], argv[k]);
+          return 2;
+        }
+      sizes.push_back(n);
+    }
   if (sizes.empty())
     sizes = {1000, 8000};
   std::vector<io::Json> rows;

@@ -397,7 +397,7 @@ void PeriodicCell::compute_forces()
                       ++water.ruptured;
                     }
                 }
-              else if (gap <= 0.0 && water.share > 0.0 && water.free >= water.share * rsum)
+              else if (gap <= 0.0 && water.may_form(rsum))
                 {
                   Br.volume = water.share * rsum;
                   water.free -= Br.volume;
@@ -532,6 +532,18 @@ bool PeriodicCell::needs_rebuild() const
 
 void PeriodicCell::rebuild_neighbours()
 {
+  if (material.capillary && water.rule == WaterRule::redistribute && bridges_.size() == pairs_.size())
+    {
+      redistribute_water(water, material, [this](auto &&f) {
+        for (std::size_t p = 0; p < pairs_.size(); ++p)
+          if (pairs_[p].state & Pair::has_bridge)
+            {
+              const Pair &P = pairs_[p];
+              f(grains.r[P.i] + grains.r[P.j], grains.r[P.i], grains.r[P.j], bridges_[p]);
+            }
+      });
+      update_range();
+    }
   // 1. Lattice reduction: the same periodic lattice in a basis with the least skew, so that the
   //    cell stays searchable at any shear strain (a Lees-Edwards-like flip in 3D).
   Eigen::Matrix3i M = Eigen::Matrix3i::Identity();
@@ -788,7 +800,9 @@ void PeriodicCell::set_water_content(double w)
     {
       for (auto &P : pairs_)
         P.state &= ~Pair::has_bridge;
+      const WaterRule rule = water.rule; // a setting, not state
       water = WaterState{};
+      water.rule = rule;
       material.capillary = false;
       bridges_.clear();
     }

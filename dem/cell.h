@@ -86,6 +86,20 @@ struct Bridge
   double               volume = 0.0; ///< [m^3]
 };
 
+/// What a bridge formed after wetting receives. At wetting both rules share the water over the
+/// contacts in proportion to R_i + R_j (the seed paper's global management); they differ later.
+enum class WaterRule
+{
+  /// A new contact draws the share q (R_i + R_j) from the free water (the water of broken
+  /// bridges) and forms no bridge when that is short: bridge volumes never change.
+  free_water = 0,
+  /// Every new contact forms a bridge of q (R_i + R_j); at each neighbour-list rebuild the total
+  /// water is shared again over all bridges in proportion to R_i + R_j (q = V_w / sum), so the
+  /// global, homogeneous distribution holds at all times. The free water is zero after each
+  /// redistribution and may be negative (an overdraft of new bridges) between two of them.
+  redistribute = 1
+};
+
 /// How the water volume is shared between bridges. Total water (bridges + free water) is
 /// always conserved; see set_water_content().
 struct WaterState
@@ -95,7 +109,32 @@ struct WaterState
   double share   = 0.0; ///< volume per unit (R_i + R_j) given to a bond [m^3/m]
   double content = 0.0; ///< w, mass of water over mass of grains [-]
   std::int64_t formed = 0, ruptured = 0;
+  WaterRule rule = WaterRule::free_water;
+
+  /// Whether a new contact of radii sum rsum forms a bridge now.
+  bool may_form(double rsum) const
+  {
+    return share > 0.0 && (rule == WaterRule::redistribute || free >= share * rsum);
+  }
 };
+
+/// WaterRule::redistribute at a rebuild: V_b = V_w (R_i + R_j) / sum (R_i + R_j) over the bridges
+/// that exist, their laws refreshed; the free water becomes zero. for_each_bridge(f) calls
+/// f(rsum, r1, r2, bridge) for every bridge (r1, r2 the radii the law uses).
+template <class ForEachBridge>
+void redistribute_water(WaterState &water, const Material &m, ForEachBridge &&for_each_bridge)
+{
+  double sum = 0.0;
+  for_each_bridge([&](double rsum, double, double, Bridge &) { sum += rsum; });
+  if (!(sum > 0.0))
+    return; // no bridge left: the water is all free, and the share stays as it was
+  water.share = water.total / sum;
+  for_each_bridge([&](double rsum, double r1, double r2, Bridge &b) {
+    b.volume = water.share * rsum;
+    b.law    = law::soulie_bridge(r1, r2, b.volume, m.surface_tension, m.contact_angle);
+  });
+  water.free = 0.0;
+}
 
 /// Per-phase wall time, accumulated [s].
 struct PhaseTimes
@@ -175,9 +214,8 @@ public:
   /// Water content w = m_w / m_s. Bridges form on every current contact, volume shared in
   /// proportion to R_i + R_j (the seed paper's global management). On a cell that is already
   /// wet, every bridge and the free water are scaled by w_new / w_old (wetting or drying at
-  /// the current structure). Later bridges form on contact with the share q (R_i + R_j) taken
-  /// from the free water, or do not form when the free water is short; broken bridges give
-  /// their volume back to it. Total water is conserved to round-off.
+  /// the current structure). What later bridges receive is water.rule (WaterRule); broken
+  /// bridges give their volume back to the free water. Total water is conserved to round-off.
   void set_water_content(double w);
 
   /// Re-maps the lattice to a near-orthogonal basis (unimodular change of the columns of h),

@@ -16,7 +16,7 @@ namespace meniscus::dem
 namespace
 {
 constexpr const char *magic   = "meniscus-cell";
-constexpr int         version = 1;
+constexpr int         version = 2; // 2: the water rule (a version 1 file has the free-water rule)
 
 void put(std::ostream &os, const Vec3 &v) { os << ' ' << v[0] << ' ' << v[1] << ' ' << v[2]; }
 void put(std::ostream &os, const Mat3 &m)
@@ -151,7 +151,7 @@ std::string PeriodicCell::serialize() const
   os << ' ' << sum_contact_force_ << ' ' << n_contacts_ << ' ' << n_bridges_ << ' ' << n_sliding_
      << ' ' << n_rebuilds_ << '\n';
   os << "water " << water.total << ' ' << water.free << ' ' << water.share << ' ' << water.content
-     << ' ' << water.formed << ' ' << water.ruptured << '\n';
+     << ' ' << water.formed << ' ' << water.ruptured << ' ' << static_cast<int>(water.rule) << '\n';
   os << "grains " << grains.size() << '\n';
   for (std::size_t i = 0; i < grains.size(); ++i)
     {
@@ -203,7 +203,7 @@ void PeriodicCell::deserialize(const std::string &text, const std::string &filen
   if (!(is >> head) || head != magic)
     rd.fail("not a Meniscus cell file (first word '" + Reader::shown(head) + "', expected '" + magic + "')");
   const long ver = rd.integer("format version", 0, 1000000);
-  if (ver != version)
+  if (ver != version && ver != 1)
     rd.fail("format version " + std::to_string(ver) + " is not supported (this build reads version " +
             std::to_string(version) + ")");
   rd.word("material");
@@ -265,11 +265,16 @@ void PeriodicCell::deserialize(const std::string &text, const std::string &filen
   c.n_rebuilds_ = rd.integer("number of rebuilds", 0, std::numeric_limits<long>::max());
   rd.word("water");
   c.water.total    = rd.num_in("total water", 0.0, huge, ">= 0 m^3");
-  c.water.free     = rd.num_in("free water", 0.0, huge, ">= 0 m^3");
+  // Negative (an overdraft) only under the redistribution rule, checked below.
+  c.water.free     = rd.num_in("free water", -huge, huge, "a volume in m^3");
   c.water.share    = rd.num_in("water share", 0.0, huge, ">= 0 m^3/m");
   c.water.content  = rd.num_in("water content", 0.0, 1.0, "0 to 1");
   c.water.formed   = rd.integer("bridges formed", 0, std::numeric_limits<long>::max());
   c.water.ruptured = rd.integer("bridges ruptured", 0, std::numeric_limits<long>::max());
+  c.water.rule     = ver >= 2 ? static_cast<WaterRule>(rd.integer("water rule", 0, 1)) : WaterRule::free_water;
+  if (c.water.free < 0.0 && c.water.rule == WaterRule::free_water)
+    rd.fail("free water = " + std::to_string(c.water.free) +
+            " m^3 is not allowed under the free-water rule: it must be >= 0");
   rd.word("grains");
   // Each grain line holds 17 numbers (at least 34 characters), each pair line 8 or 9: a count
   // the rest of the text cannot hold is a damaged header, refused before anything is allocated.

@@ -186,6 +186,18 @@ bool ShearBox::needs_rebuild() const
 void ShearBox::rebuild()
 {
   const std::size_t n = grains.size();
+  if (material.capillary && water.rule == WaterRule::redistribute)
+    {
+      redistribute_water(water, material, [this](auto &&f) {
+        for (auto &P : pairs_)
+          if (P.state & Pair::has_bridge)
+            {
+              const double rj = grains.r[P.j], ri = P.wall < 0 ? grains.r[P.i] : rj; // a wall: mirror image
+              f(ri + rj, ri, rj, P.bridge);
+            }
+      });
+      update_range();
+    }
   for (auto &x : grains.x)
     x.y() -= width * std::floor(x.y() / width);
 
@@ -436,7 +448,7 @@ void ShearBox::compute_forces()
                   ++water.ruptured;
                 }
             }
-          else if (may_bridge && gap <= 0.0 && water.share > 0.0 && water.free >= water.share * rsum)
+          else if (may_bridge && gap <= 0.0 && water.may_form(rsum))
             {
               B.volume = water.share * rsum;
               water.free -= B.volume;
@@ -533,7 +545,9 @@ void ShearBox::set_water_content(double w)
   // Back to dry, then wet from scratch: the rule is defined on the contacts at wetting.
   for (auto &p : pairs_)
     p.state &= ~Pair::has_bridge;
+  const WaterRule rule = water.rule; // a setting, not state
   water = WaterState{};
+  water.rule = rule;
   material.capillary = w > 0.0;
   if (w > 0.0)
     {
@@ -642,7 +656,9 @@ void ShearBox::load_sample(const std::string &path)
     }
   pairs_.clear();
   n_rebuilds_ = 0;
+  const WaterRule rule = water.rule; // a setting, not state
   water = WaterState{};
+  water.rule = rule;
   material.capillary = false;
 }
 
@@ -925,6 +941,7 @@ ShearTestResult run_shear_test(const ShearTestSpec &spec)
   set_load();
   box.material.friction = spec.material.friction;
   relax(box, spec.relax_ufr, spec.max_relax_steps, 0.0);
+  box.water.rule = spec.water_rule;
   box.set_water_content(spec.water_content);
   r.sample_at_wetting = sample_micro(box);
   if (spec.water_content > 0.0)

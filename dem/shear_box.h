@@ -137,8 +137,8 @@ public:
   /// Global water rule of the seed paper (the periodic cell's rule, walls added): the volume
   /// V_w = w rho_s V_solid / rho_w is shared over the current contacts in proportion to
   /// R_i + R_j; a grain-wall contact counts as 2 R_i (the wall is the grain's mirror image).
-  /// Later bridges form on contact with the share q (R_i + R_j) from the free water, or do not
-  /// form when it is short; broken bridges return their water. Total water is conserved.
+  /// What later bridges receive is water.rule (WaterRule); broken bridges return their water.
+  /// Total water is conserved.
   void set_water_content(double w);
 
   /// Exact sample I/O (hexadecimal floats): grains (x, v, omega, r) and the box state.
@@ -213,6 +213,7 @@ struct ShearTestSpec
   double skin_factor      = 0.15;        ///< Verlet skin / <D> [-]
   double normal_stress    = 300.0;       ///< sigma_n on the shear plane (plate + grains above) [Pa]
   double water_content    = 0.0;         ///< w [-]
+  WaterRule water_rule    = WaterRule::free_water; ///< what bridges formed after wetting receive
   double shear_velocity   = 0.0049;      ///< [m/s]
   double travel           = 0.003;       ///< horizontal displacement at the end [m]
   double residual_from    = 0.5;         ///< residual window: u in [residual_from travel, travel] [-]

@@ -3,13 +3,15 @@
 // (simple shear at constant normal stress). Writes OUT/runs.json; plot_table1.py fits, draws and
 // reports. Run through `benchmarks/run.sh seed_table1 [--quick]`.
 //
-// Usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic]
+// Usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water]
 //
 // The grain parameters are set once here (and in examples/shear_box/main.prm), never per water
 // content: glass (rho_s = 2600 kg/m^3), k_n = 400 N/m (k_n/(sigma <D>) = 1200 at 200 Pa, the
 // rigid-grain regime), restitution 0.5, grain and wall friction 0.3, Cundall-Strack tangential
 // spring k_t = 2/7 k_n (see README.md for these choices and for why not eq. 2's viscous law),
-// water gamma = 0.073 N/m, theta = 0.
+// water gamma = 0.073 N/m, theta = 0. Water: the paper's global management at all times
+// (dem::WaterRule::redistribute); --water-rule free-water gives later bridges only the water
+// of broken ones.
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -80,11 +82,12 @@ io::Json micro_json(const BoxMicro &m)
 
 /// Simple shear of a periodic cell at constant sigma_yy with the same grains and laws.
 io::Json periodic_case(const Case &c, std::size_t n_grains, double inertial, double strain,
-                       double window_from, std::uint64_t seed)
+                       double window_from, std::uint64_t seed, WaterRule water_rule)
 {
   const auto t0 = std::chrono::steady_clock::now();
   PeriodicCell cell;
-  cell.material = grain_material();
+  cell.material   = grain_material();
+  cell.water.rule = water_rule;
   Program prog;
   prog.progress = false;
   prog.time_step_factor = 0.3;
@@ -169,11 +172,12 @@ int main(int argc, char **argv)
 {
   if (argc < 2)
     {
-      std::cerr << "usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic]\n";
+      std::cerr << "usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water]\n";
       return 2;
     }
   const std::string out = argv[1];
   bool quick = false, periodic = true;
+  WaterRule water_rule = WaterRule::redistribute;
   int jobs = 2;
   for (int k = 2; k < argc; ++k)
     {
@@ -181,6 +185,10 @@ int main(int argc, char **argv)
         quick = true;
       else if (!std::strcmp(argv[k], "--no-periodic"))
         periodic = false;
+      else if (!std::strcmp(argv[k], "--water-rule") && k + 1 < argc && !std::strcmp(argv[k + 1], "free-water"))
+        water_rule = WaterRule::free_water, ++k;
+      else if (!std::strcmp(argv[k], "--water-rule") && k + 1 < argc && !std::strcmp(argv[k + 1], "redistribute"))
+        water_rule = WaterRule::redistribute, ++k;
       else if (!std::strcmp(argv[k], "--jobs") && k + 1 < argc)
         jobs = std::max(1, std::atoi(argv[++k]));
       else
@@ -196,6 +204,7 @@ int main(int argc, char **argv)
   // one with the same grains and the same box shape (1500 grains, 23.4 x 23.4 mm).
   ShearTestSpec base;
   base.material      = grain_material();
+  base.water_rule    = water_rule;
   base.wall_friction = 0.3;
   base.sizes.d_min   = 0.8e-3;
   base.sizes.d_max   = 2.5e-3;
@@ -312,7 +321,7 @@ int main(int argc, char **argv)
             io::Json j;
             try
               {
-                j = periodic_case(cases[k], n_periodic, inertial, 0.3, 0.5, 11);
+                j = periodic_case(cases[k], n_periodic, inertial, 0.3, 0.5, 11, water_rule);
               }
             catch (const std::exception &e)
               {
@@ -336,6 +345,7 @@ int main(int argc, char **argv)
 
   io::Json all;
   all.set("mode", quick ? "quick" : "full");
+  all.set("water_rule", water_rule == WaterRule::redistribute ? "redistribute" : "free water");
   all.set("n_grains_box", static_cast<long>(base.n_grains));
   all.set("box_length_m", base.length);
   all.set("box_width_m", base.width);

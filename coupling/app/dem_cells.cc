@@ -93,6 +93,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
                                                     : coupling::TangentKind::perturbation;
   dem::PeriodicCell prototype;
   prototype.material = parse_dem_material(prm);
+  prototype.water.rule = parse_water_rule(prm);
   dem::Program program;
   parse_dem_numerics(prm, prototype, program);
   program.progress = false;

@@ -42,7 +42,21 @@ void declare_dem_material(ParameterHandler &prm)
                     "Initial water content w = m_w / m_s [-] set after preparation (0 = dry, no "
                     "capillary code runs). Pendular regime: w <= 0.05; above it a warning is printed "
                     "(bridges merge into clusters the pairwise law does not describe).");
+  declare(prm, "water rule", "free water", Selection("free water|redistribute"),
+                    "What a bridge formed after wetting receives (at wetting, both share the water "
+                    "over the contacts in proportion to R_i + R_j). free water: the share from the "
+                    "water of broken bridges, no bridge when that is short; redistribute: every new "
+                    "contact forms a bridge, and the total water is shared again over all bridges "
+                    "at each neighbour-list rebuild (the seed paper's global management at all times).");
   prm.leave_subsection();
+}
+
+dem::WaterRule parse_water_rule(ParameterHandler &prm)
+{
+  prm.enter_subsection("Material");
+  const auto rule = prm.get("water rule") == "redistribute" ? dem::WaterRule::redistribute : dem::WaterRule::free_water;
+  prm.leave_subsection();
+  return rule;
 }
 
 dem::Material parse_dem_material(ParameterHandler &prm)

@@ -13,6 +13,8 @@ namespace meniscus::app
 /// subsection Material: grain density, contact laws and capillary parameters.
 void          declare_dem_material(dealii::ParameterHandler &prm);
 dem::Material parse_dem_material(dealii::ParameterHandler &prm);
+/// The 'water rule' entry of subsection Material.
+dem::WaterRule parse_water_rule(dealii::ParameterHandler &prm);
 
 /// subsection Numerics: time step factor and its override, Verlet skin, kinetic stress.
 void declare_dem_numerics(dealii::ParameterHandler &prm);

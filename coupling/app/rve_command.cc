@@ -182,6 +182,7 @@ int run(ParameterHandler &prm, const RunContext &)
   dem::PeriodicCell cell;
   dem::Program      program;
   cell.material = parse_dem_material(prm);
+  cell.water.rule = parse_water_rule(prm);
   parse_dem_numerics(prm, cell, program);
   program.output_directory  = dir;
   program.output_interval   = prm.get_integer("output interval");

@@ -94,6 +94,7 @@ int run(ParameterHandler &prm, const RunContext &)
   const std::string dir = prepare_output_directory(prm.get("output directory"));
   dem::ShearTestSpec s;
   s.material = parse_dem_material(prm);
+  s.water_rule = parse_water_rule(prm);
   prm.enter_subsection("Material");
   s.water_content = prm.get_double("water content");
   prm.leave_subsection();

@@ -7,7 +7,8 @@
 # Usage: coupled_kill_restart.sh meniscus prm
 set -eu
 meniscus="$1"; prm="$2"
-work=$(mktemp -d); trap 'kill -9 $pid 2>/dev/null || true; rm -rf "$work"' EXIT
+# pid 0 until the run starts: 'kill -9 0' would kill the whole process group (ctest included).
+work=$(mktemp -d); trap 'if [ "$pid" -gt 0 ]; then kill -9 $pid 2>/dev/null || true; fi; rm -rf "$work"' EXIT
 pid=0
 make_case() { # $1 output directory
   sed -e "s|OUTDIR|$1|" -e 's/initial step = 1/initial step = 0.1666666666667/' \
@@ -18,7 +19,9 @@ make_case() { # $1 output directory
 make_case "$work/ref" > "$work/ref.prm"
 make_case "$work/out" > "$work/case.prm"
 "$meniscus" bvp "$work/ref.prm" > "$work/ref.log" 2>&1 || { cat "$work/ref.log"; exit 1; }
-[ "$(wc -l < "$work/ref/history.csv")" = 13 ] || { echo "FAIL: expected 12 steps"; cat "$work/ref/history.csv"; exit 1; }
+# 12 load steps, more if Newton cut back: the restarted run must reproduce them all.
+steps=$(($(wc -l < "$work/ref/history.csv") - 1))
+[ "$steps" -ge 12 ] || { echo "FAIL: expected at least 12 steps"; cat "$work/ref/history.csv"; exit 1; }
 
 "$meniscus" bvp "$work/case.prm" > "$work/run1.log" 2>&1 &
 pid=$!
@@ -34,7 +37,7 @@ wait $pid 2>/dev/null || true
 rows_at_kill=$(($(wc -l < "$work/out/history.csv") - 1))
 latest=$(awk '/^latest/ {print $2}' "$work/out/checkpoint.index")
 echo "killed after $rows_at_kill converged steps; latest checkpoint at step $latest"
-[ "$rows_at_kill" -lt 12 ] || { echo "FAIL: the run had finished"; exit 1; }
+[ "$rows_at_kill" -lt "$steps" ] || { echo "FAIL: the run had finished"; exit 1; }
 
 "$meniscus" bvp "$work/case.prm" --restart > "$work/run2.log" 2>&1 || { cat "$work/run2.log"; exit 1; }
 grep -q "restarting from the checkpoint" "$work/run2.log" || { echo "FAIL: did not restart"; cat "$work/run2.log"; exit 1; }
@@ -43,4 +46,4 @@ if ! cmp "$work/ref/history.csv" "$work/out/history.csv"; then
   diff "$work/ref/history.csv" "$work/out/history.csv" || true
   exit 1
 fi
-echo "ok: killed at step $rows_at_kill, restarted from step $latest, identical history (12 steps)"
+echo "ok: killed at step $rows_at_kill, restarted from step $latest, identical history ($steps steps)"

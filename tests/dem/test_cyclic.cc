@@ -2,6 +2,8 @@
 // the neighbour list does not grow, the packing does not heat up.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "common.h"
 
 using namespace meniscus::dem;
@@ -51,4 +53,59 @@ TEST(HardCases, TimeStepAboveStableLimitIsRefusedOrCaught)
   prog.stages.push_back(s);
   // The run must stop with a RunError (non-finite stress) rather than write garbage on.
   EXPECT_THROW(ProgramRunner(c, prog).run(), RunError);
+}
+
+// The redistribution rule (WaterRule::redistribute) on a path that makes and breaks contacts:
+// every contact carries a bridge, total water is conserved at every step, and each rebuild
+// shares it again exactly in proportion to R_i + R_j. The free-water rule on the same path keeps
+// fewer bridges (new contacts only get the water of broken bridges).
+TEST(WaterRules, RedistributionBridgesEveryContactAndConservesWater)
+{
+  PeriodicCell rd = loaded_packing(), fw = loaded_packing();
+  rd.water.rule = WaterRule::redistribute;
+  rd.set_water_content(0.01);
+  fw.set_water_content(0.01);
+  const double total = rd.water.total;
+  ASSERT_GT(total, 0.0);
+  const double rate = 0.05 / (4000 * rd.dt); // 5 % shear strain over 4000 steps
+  bool overdraft_seen = false;
+  for (PeriodicCell *c : {&rd, &fw})
+    {
+      c->L.setZero();
+      c->L(0, 1) = rate;
+    }
+  for (int chunk = 0; chunk < 40; ++chunk)
+    {
+      rd.run(100);
+      fw.run(100);
+      EXPECT_LT(std::abs(rd.water_in_bridges() + rd.water.free - total), 1e-12 * total);
+      overdraft_seen |= rd.water.free < 0.0;
+      for (const Pair &P : rd.pairs())
+        if (P.state & Pair::in_contact)
+          ASSERT_TRUE(P.state & Pair::has_bridge) << "a contact without a bridge under redistribution";
+    }
+  EXPECT_GT(rd.water.formed, 0);
+  EXPECT_GT(rd.n_bridges(), fw.n_bridges());
+
+  // A state with an overdraft (negative free water) saves and loads exactly.
+  const std::string text = rd.serialize();
+  PeriodicCell back;
+  back.deserialize(text, "redistribution state");
+  EXPECT_EQ(back.serialize(), text);
+  EXPECT_EQ(back.water.rule, WaterRule::redistribute);
+
+  rd.rebuild_neighbours();
+  EXPECT_EQ(rd.water.free, 0.0);
+  double in_bridges = 0.0;
+  for (std::size_t p = 0; p < rd.pairs().size(); ++p)
+    if (rd.pairs()[p].state & Pair::has_bridge)
+      {
+        const Pair &P = rd.pairs()[p];
+        const double rsum = rd.grains.r[P.i] + rd.grains.r[P.j];
+        EXPECT_NEAR(rd.bridges()[p].volume, rd.water.share * rsum, 1e-12 * rd.water.share * rsum);
+        in_bridges += rd.bridges()[p].volume;
+      }
+  EXPECT_NEAR(in_bridges, total, 1e-12 * total);
+  std::printf("redistribution: %ld bridges (free-water rule: %ld), formed %ld, overdraft seen %d\n",
+              long(rd.n_bridges()), long(fw.n_bridges()), long(rd.water.formed), int(overdraft_seen));
 }

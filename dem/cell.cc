@@ -287,28 +287,6 @@ void PeriodicCell::compute_forces()
       shift_table_[k] = h.col(0) * c[0] + h.col(1) * c[1] + h.col(2) * c[2];
     }
 
-  // Pass 1: which list pairs interact this step. About half of a Verlet list is not in contact,
-  // and that half is unpredictable: branching on it per pair costs a mispredicted branch per
-  // pair. The pairs that interact are compacted without branches; a pair that does not
-  // interact loses its state here (its spring restarts from zero at the next contact, pass 2).
-  const double *x = g.x.data()->data();
-  const double *r = g.r.data();
-  active_.resize(pairs_.size());
-  std::size_t n_active = 0;
-  for (std::size_t p = 0; p < pairs_.size(); ++p)
-    {
-      Pair &P = pairs_[p];
-      const double *xi = x + 3 * P.i, *xj = x + 3 * P.j, *s = shift_table_[P.shift].data();
-      const double b0 = xj[0] + s[0] - xi[0], b1 = xj[1] + s[1] - xi[1], b2 = xj[2] + s[2] - xi[2];
-      const double rsum = r[P.i] + r[P.j];
-      bool touch = b0 * b0 + b1 * b1 + b2 * b2 < rsum * rsum;
-      if constexpr (wet)
-        touch |= (P.state & Pair::has_bridge) != 0;
-      P.state &= static_cast<std::uint8_t>(-static_cast<int>(touch));
-      active_[n_active] = static_cast<std::uint32_t>(p);
-      n_active += touch;
-    }
-
   // The spin of the cell is carried by the lattice; grains' angular velocities are fluctuations
   // about it. The relative velocity at a contact therefore sees only the stretching D of the
   // affine field, and a rigid rotation of the cell produces no sliding.
@@ -327,6 +305,7 @@ void PeriodicCell::compute_forces()
   laws.g_t    = material.tangential_viscosity;
   laws.dt     = dt;
   laws.inv_dt = 1.0 / dt;
+  const double *x = g.x.data()->data(), *r = g.r.data();
   const double *v = g.v.data()->data(), *w = g.w.data()->data();
   double *f = g.f.data()->data(), *t = g.t.data()->data();
 
@@ -335,97 +314,124 @@ void PeriodicCell::compute_forces()
   std::int64_t n_bridges = 0;
   PairBatch B;
 
-  // Pass 2, in batches of interacting pairs: gather their grains into the batch's columns, run
-  // the laws on the columns in a loop without branches (vectorised: the laws are selects), and
-  // scatter forces, torques and history back in list order.
-  for (std::size_t a0 = 0; a0 < n_active; a0 += PairBatch::size)
+  // Both passes run on one chunk of the list before the next: pass 2 then finds the chunk's
+  // pair records still in L1 (the list of an 8000-grain wet cell is several MB).
+  constexpr std::size_t chunk = 1024;
+  active_.resize(chunk);
+  for (std::size_t c0 = 0; c0 < pairs_.size(); c0 += chunk)
     {
-      const std::size_t nb = std::min(PairBatch::size, n_active - a0);
-      for (std::size_t k = 0; k < nb; ++k)
+      const std::size_t c1 = std::min(pairs_.size(), c0 + chunk);
+      // Pass 1: which list pairs interact this step. About half of a Verlet list is not in
+      // contact, and that half is unpredictable: branching on it costs a mispredicted branch
+      // per pair. The pairs that interact are compacted without branches; a pair that does not
+      // interact loses its state here (its spring restarts from zero at the next contact).
+      std::size_t n_active = 0;
+      for (std::size_t p = c0; p < c1; ++p)
         {
-          const Pair   &P  = pairs_[active_[a0 + k]];
+          Pair &P = pairs_[p];
           const double *xi = x + 3 * P.i, *xj = x + 3 * P.j, *s = shift_table_[P.shift].data();
-          const double *vi = v + 3 * P.i, *vj = v + 3 * P.j, *wi = w + 3 * P.i, *wj = w + 3 * P.j;
-          // A new contact starts its spring from zero.
-          const bool was_touching = P.state & Pair::in_contact;
-          for (int c = 0; c < 3; ++c)
-            {
-              B.b[c][k]  = xj[c] + s[c] - xi[c];
-              B.dv[c][k] = vj[c] - vi[c];
-              B.wi[c][k] = wi[c];
-              B.wj[c][k] = wj[c];
-              if constexpr (tangential == TangentialLaw::cundall_strack)
-                B.u[c][k] = was_touching ? P.u_t[c] : 0.0;
-            }
-          B.ri[k] = r[P.i];
-          B.rj[k] = r[P.j];
-          B.gn[k] = P.gamma_n;
+          const double b0 = xj[0] + s[0] - xi[0], b1 = xj[1] + s[1] - xi[1], b2 = xj[2] + s[2] - xi[2];
+          const double rsum = r[P.i] + r[P.j];
+          bool touch = b0 * b0 + b1 * b1 + b2 * b2 < rsum * rsum;
+          if constexpr (wet)
+            touch |= (P.state & Pair::has_bridge) != 0;
+          P.state &= static_cast<std::uint8_t>(-static_cast<int>(touch));
+          active_[n_active] = static_cast<std::uint32_t>(p);
+          n_active += touch;
         }
 
-      if (compute_stiffness)
-        contact_batch<tangential, true>(B, nb, laws, sums);
-      else
-        contact_batch<tangential, false>(B, nb, laws, sums);
-
-      for (std::size_t k = 0; k < nb; ++k)
+      // Pass 2, in batches of interacting pairs: gather their grains into the batch's columns,
+      // run the laws on the columns in a loop without branches (vectorised: the laws are
+      // selects), and scatter forces, torques and history back in list order.
+      for (std::size_t a0 = 0; a0 < n_active; a0 += PairBatch::size)
         {
-          const std::size_t p = active_[a0 + k];
-          Pair &P = pairs_[p];
-          const double gap = B.gap[k];
-          if (gap < 0.0)
+          const std::size_t nb = std::min(PairBatch::size, n_active - a0);
+          for (std::size_t k = 0; k < nb; ++k)
             {
-              P.state = static_cast<std::uint8_t>((P.state & Pair::has_bridge) | Pair::in_contact |
-                                                  (B.slide[k] != 0.0 ? Pair::sliding : 0));
-              if constexpr (tangential == TangentialLaw::cundall_strack)
-                P.u_t = Vec3(B.u[0][k], B.u[1][k], B.u[2][k]);
+              const Pair   &P  = pairs_[active_[a0 + k]];
+              const double *xi = x + 3 * P.i, *xj = x + 3 * P.j, *s = shift_table_[P.shift].data();
+              const double *vi = v + 3 * P.i, *vj = v + 3 * P.j, *wi = w + 3 * P.i, *wj = w + 3 * P.j;
+              // A new contact starts its spring from zero.
+              const bool was_touching = P.state & Pair::in_contact;
+              for (int c = 0; c < 3; ++c)
+                {
+                  B.b[c][k]  = xj[c] + s[c] - xi[c];
+                  B.dv[c][k] = vj[c] - vi[c];
+                  B.wi[c][k] = wi[c];
+                  B.wj[c][k] = wj[c];
+                  if constexpr (tangential == TangentialLaw::cundall_strack)
+                    B.u[c][k] = was_touching ? P.u_t[c] : 0.0;
+                }
+              B.ri[k] = r[P.i];
+              B.rj[k] = r[P.j];
+              B.gn[k] = P.gamma_n;
             }
-          else
-            P.state &= Pair::has_bridge;
-          double F[3] = {B.f[0][k], B.f[1][k], B.f[2][k]}; // on j
 
-          if constexpr (wet)
+          if (compute_stiffness)
+            contact_batch<tangential, true>(B, nb, laws, sums);
+          else
+            contact_batch<tangential, false>(B, nb, laws, sums);
+
+          for (std::size_t k = 0; k < nb; ++k)
             {
-              Bridge &Br = bridges_[p];
-              const double rsum = B.ri[k] + B.rj[k];
-              if (P.state & Pair::has_bridge)
+              const std::size_t p = active_[a0 + k];
+              Pair &P = pairs_[p];
+              const double gap = B.gap[k];
+              if (gap < 0.0)
                 {
-                  if (gap > Br.law.rupture_distance)
+                  P.state = static_cast<std::uint8_t>((P.state & Pair::has_bridge) | Pair::in_contact |
+                                                      (B.slide[k] != 0.0 ? Pair::sliding : 0));
+                  if constexpr (tangential == TangentialLaw::cundall_strack)
+                    P.u_t = Vec3(B.u[0][k], B.u[1][k], B.u[2][k]);
+                }
+              else
+                P.state &= Pair::has_bridge;
+              double F[3] = {B.f[0][k], B.f[1][k], B.f[2][k]}; // on j
+
+              if constexpr (wet)
+                {
+                  Bridge &Br = bridges_[p];
+                  const double rsum = B.ri[k] + B.rj[k];
+                  if (P.state & Pair::has_bridge)
                     {
-                      water.free += Br.volume;
-                      Br.volume = 0.0;
-                      P.state &= ~Pair::has_bridge;
-                      ++water.ruptured;
+                      if (gap > Br.law.rupture_distance)
+                        {
+                          water.free += Br.volume;
+                          Br.volume = 0.0;
+                          P.state &= ~Pair::has_bridge;
+                          ++water.ruptured;
+                        }
+                    }
+                  else if (gap <= 0.0 && water.may_form(rsum))
+                    {
+                      Br.volume = water.share * rsum;
+                      water.free -= Br.volume;
+                      Br.law = law::soulie_bridge(B.ri[k], B.rj[k], Br.volume, material.surface_tension,
+                                                  material.contact_angle);
+                      P.state |= Pair::has_bridge;
+                      ++water.formed;
+                    }
+                  if (P.state & Pair::has_bridge)
+                    {
+                      const double fc = law::capillary_force(Br.law, gap);
+                      for (int c = 0; c < 3; ++c)
+                        {
+                          const double fcc = fc * B.n[c][k];
+                          for (int e = 0; e < 3; ++e)
+                            s_cap[3 * c + e] -= fcc * B.b[e][k];
+                          F[c] += fcc;
+                        }
+                      ++n_bridges;
                     }
                 }
-              else if (gap <= 0.0 && water.may_form(rsum))
+              double *fi = f + 3 * P.i, *fj = f + 3 * P.j, *ti = t + 3 * P.i, *tj = t + 3 * P.j;
+              for (int c = 0; c < 3; ++c)
                 {
-                  Br.volume = water.share * rsum;
-                  water.free -= Br.volume;
-                  Br.law = law::soulie_bridge(B.ri[k], B.rj[k], Br.volume, material.surface_tension,
-                                              material.contact_angle);
-                  P.state |= Pair::has_bridge;
-                  ++water.formed;
+                  fj[c] += F[c];
+                  fi[c] -= F[c];
+                  ti[c] += B.ti[c][k];
+                  tj[c] += B.tj[c][k];
                 }
-              if (P.state & Pair::has_bridge)
-                {
-                  const double fc = law::capillary_force(Br.law, gap);
-                  for (int c = 0; c < 3; ++c)
-                    {
-                      const double fcc = fc * B.n[c][k];
-                      for (int e = 0; e < 3; ++e)
-                        s_cap[3 * c + e] -= fcc * B.b[e][k];
-                      F[c] += fcc;
-                    }
-                  ++n_bridges;
-                }
-            }
-          double *fi = f + 3 * P.i, *fj = f + 3 * P.j, *ti = t + 3 * P.i, *tj = t + 3 * P.j;
-          for (int c = 0; c < 3; ++c)
-            {
-              fj[c] += F[c];
-              fi[c] -= F[c];
-              ti[c] += B.ti[c][k];
-              tj[c] += B.tj[c][k];
             }
         }
     }

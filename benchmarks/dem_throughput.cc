@@ -2,12 +2,13 @@
 //   N spheres, diameters uniform in [1, 2] mm, 2600 kg/m^3, periodic cube compressed without
 //   friction to p = 1 kPa (jammed), then mu = 0.4; k_n = 1e4 N/m, damping from e = 0.5,
 //   dt = 0.1 sqrt(m_min/k_n); simple shear L_xy = 1 1/s at constant volume; 10000 timed steps
-//   after 2000 of warm-up.
+//   after 2000 of warm-up, repeated 3 times from the warmed-up state (median reported).
 //   dry: Cundall-Strack spring k_t = 2/7 k_n.
 //   wet: the seed paper's laws (eq. 1-4): viscous Coulomb friction with gamma_t = 0.5 N s/m
 //        (Coulomb cap reached above |v_s| ~ mu f_n / gamma_t ~ 2 mm/s at 1 kPa), w = 1 %,
 //        gamma = 0.073 N/m, theta = 0.
 // Usage: bench_dem_throughput OUT.json [sizes...]   (default sizes 1000 8000)
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -49,6 +50,7 @@ struct Figures
 {
   double particle_steps_per_s, contacts_per_grain, bridges_per_grain, search_s, forces_s, integration_s, wall_s,
     cpu_s;
+  std::vector<double> runs; ///< particle-steps/s of each repetition
 };
 
 // Processor time of this process [s]: the machines are shared, and wall time then measures
@@ -77,24 +79,42 @@ Figures shear(PeriodicCell c, bool wet)
   c.L(0, 1) = 1.0;
   c.compute_stiffness = false; // strain-driven: no servo needs it
   c.run(2000);
-  c.times = PhaseTimes{};
-  const auto   t0   = std::chrono::steady_clock::now();
-  const double cpu0 = cpu_seconds();
+  // The same 10000 steps three times from the warmed-up state: the figure is the median, so one
+  // slow stretch of a shared machine does not set it (every run is in the JSON).
+  const PeriodicCell warm = c;
   const int steps = 10000;
-  double contacts = 0, bridges = 0, list_pairs = 0;
-  for (int k = 0; k < steps / 100; ++k)
-    {
-      c.run(100);
-      contacts += c.n_contacts();
-      list_pairs += c.pairs().size();
-      bridges += c.n_bridges();
-    }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const double cpu  = cpu_seconds() - cpu0;
   const double n = c.grains.size();
-  std::printf("#   list pairs per grain %.2f, rebuilds %ld\n", list_pairs / (steps / 100) / n, long(c.n_rebuilds()));
-  return {steps * n / cpu, 2 * contacts / (steps / 100) / n, 2 * bridges / (steps / 100) / n,
-          c.times.search, c.times.forces, c.times.integration, wall, cpu};
+  Figures fig{};
+  std::vector<double> rates;
+  for (int rep = 0; rep < 3; ++rep)
+    {
+      c       = warm;
+      c.times = PhaseTimes{};
+      const auto   t0   = std::chrono::steady_clock::now();
+      const double cpu0 = cpu_seconds();
+      double contacts = 0, bridges = 0, list_pairs = 0;
+      for (int k = 0; k < steps / 100; ++k)
+        {
+          c.run(100);
+          contacts += c.n_contacts();
+          list_pairs += c.pairs().size();
+          bridges += c.n_bridges();
+        }
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double cpu  = cpu_seconds() - cpu0;
+      rates.push_back(steps * n / cpu);
+      if (rep == 0)
+        {
+          std::printf("#   list pairs per grain %.2f, rebuilds %ld\n", list_pairs / (steps / 100) / n,
+                      long(c.n_rebuilds()));
+          fig = {0.0, 2 * contacts / (steps / 100) / n, 2 * bridges / (steps / 100) / n, c.times.search,
+                 c.times.forces, c.times.integration, wall, cpu, {}};
+        }
+    }
+  fig.runs = rates;
+  std::sort(rates.begin(), rates.end());
+  fig.particle_steps_per_s = rates[1];
+  return fig;
 }
 } // namespace
 
@@ -140,6 +160,7 @@ int main(int argc, char **argv)
           j.set("variant", wet ? "wet" : "dry");
           j.set("n_grains", static_cast<long>(n));
           j.set("particle_steps_per_s", f.particle_steps_per_s);
+          j.set("particle_steps_per_s_runs", f.runs);
           j.set("ns_per_particle_step", 1e9 / f.particle_steps_per_s);
           j.set("contacts_per_grain", f.contacts_per_grain);
           j.set("bridges_per_grain", f.bridges_per_grain);
@@ -157,8 +178,8 @@ int main(int argc, char **argv)
   io::Json out;
   out.set("benchmark", "dem_throughput");
   out.set("scene", "periodic simple shear L_xy = 1/s, 1000/8000 spheres D in [1,2] mm, p0 = 1 kPa, k_n = 1e4 N/m, e = 0.5, dt = 0.1 sqrt(m_min/k_n); one core");
-  out.set("timing", "particle_steps_per_s = N * steps / processor time of the process (one thread); "
-                    "time_split from wall clocks inside the cell");
+  out.set("timing", "particle_steps_per_s = median over 3 repetitions of N * steps / processor time of the "
+                    "process (one thread); time_split, wall_s, cpu_s of the first repetition");
   out.set("targets", "1000 grains: dry >= 1.5e7, wet >= 1e7 particle-steps/s; no worse per grain at 8000");
   out.set("results", rows);
   io::write_file_atomically(argv[1], out.str() + "\n");

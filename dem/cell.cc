@@ -391,27 +391,7 @@ void PeriodicCell::compute_forces()
               if constexpr (wet)
                 {
                   Bridge &Br = bridges_[p];
-                  const double rsum = B.ri[k] + B.rj[k];
-                  if (P.state & Pair::has_bridge)
-                    {
-                      if (gap > Br.law.rupture_distance)
-                        {
-                          water.free += Br.volume;
-                          Br.volume = 0.0;
-                          P.state &= ~Pair::has_bridge;
-                          ++water.ruptured;
-                        }
-                    }
-                  else if (gap <= 0.0 && water.may_form(rsum))
-                    {
-                      Br.volume = water.share * rsum;
-                      water.free -= Br.volume;
-                      Br.law = law::soulie_bridge(B.ri[k], B.rj[k], Br.volume, material.surface_tension,
-                                                  material.contact_angle);
-                      P.state |= Pair::has_bridge;
-                      ++water.formed;
-                    }
-                  if (P.state & Pair::has_bridge)
+                  if (update_bridge(water, material, P.state, Br, gap, B.ri[k] + B.rj[k], B.ri[k], B.rj[k]))
                     {
                       const double fc = law::capillary_force(Br.law, gap);
                       for (int c = 0; c < 3; ++c)

@@ -136,6 +136,34 @@ void redistribute_water(WaterState &water, const Material &m, ForEachBridge &&fo
   water.free = 0.0;
 }
 
+/// One step of a pair's bridge: it breaks beyond its rupture distance (seed paper eq. 4), its
+/// water back to the free water; a pair without one forms one on contact (gap <= 0) when
+/// may_bridge and the water rule allow it. r1, r2 are the radii the law uses. Returns whether
+/// the pair holds a bridge after the step.
+inline bool update_bridge(WaterState &water, const Material &m, std::uint8_t &state, Bridge &b, double gap,
+                          double rsum, double r1, double r2, bool may_bridge = true)
+{
+  if (state & Pair::has_bridge)
+    {
+      if (gap > b.law.rupture_distance)
+        {
+          water.free += b.volume;
+          b.volume = 0.0;
+          state &= ~Pair::has_bridge;
+          ++water.ruptured;
+        }
+    }
+  else if (may_bridge && gap <= 0.0 && water.may_form(rsum))
+    {
+      b.volume = water.share * rsum;
+      water.free -= b.volume;
+      b.law = law::soulie_bridge(r1, r2, b.volume, m.surface_tension, m.contact_angle);
+      state |= Pair::has_bridge;
+      ++water.formed;
+    }
+  return state & Pair::has_bridge;
+}
+
 /// Per-phase wall time, accumulated [s].
 struct PhaseTimes
 {

@@ -436,30 +436,11 @@ void ShearBox::compute_forces()
 
       if constexpr (wet)
         {
-          const bool may_bridge = !is_wall || wall_bridges;
-          Bridge &B = P.bridge;
-          if (P.state & Pair::has_bridge)
+          const double r1         = is_wall ? g.r[j] : g.r[P.i];
+          const bool   may_bridge = !is_wall || wall_bridges;
+          if (update_bridge(water, material, P.state, P.bridge, gap, rsum, r1, g.r[j], may_bridge))
             {
-              if (gap > B.law.rupture_distance)
-                {
-                  water.free += B.volume;
-                  B.volume = 0.0;
-                  P.state &= ~Pair::has_bridge;
-                  ++water.ruptured;
-                }
-            }
-          else if (may_bridge && gap <= 0.0 && water.may_form(rsum))
-            {
-              B.volume = water.share * rsum;
-              water.free -= B.volume;
-              const double r1 = is_wall ? g.r[j] : g.r[P.i];
-              B.law = law::soulie_bridge(r1, g.r[j], B.volume, material.surface_tension, material.contact_angle);
-              P.state |= Pair::has_bridge;
-              ++water.formed;
-            }
-          if (P.state & Pair::has_bridge)
-            {
-              force += law::capillary_force(B.law, gap) * nrm;
+              force += law::capillary_force(P.bridge.law, gap) * nrm;
               is_wall ? ++n_wb : ++n_b;
             }
         }

@@ -558,8 +558,10 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
           std::string   line, kept;
           std::getline(is, line); // header
           kept = line + "\n";
+          // Rows up to the checkpoint's time; the CSV prints 10 significant digits (csv_line), so
+          // the comparison allows 1e-9 relative: t = 2/3 is written 0.6666666667.
           while (std::getline(is, line))
-            if (!line.empty() && std::stod(line.substr(0, line.find(','))) <= problem.time() * (1 + 1e-12))
+            if (!line.empty() && std::stod(line.substr(0, line.find(','))) <= problem.time() * (1 + 1e-9))
               kept += line + "\n";
           history = kept;
           // history.csv describes the restored state at once (a run that wrote past the

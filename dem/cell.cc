@@ -542,6 +542,12 @@ void PeriodicCell::rebuild_neighbours()
             if (a == c)
               continue;
             const double k = std::round(h.col(a).dot(h.col(c)) / h.col(c).squaredNorm());
+            // A loaded run reduces at every rebuild, so k stays of the order of the shear strain
+            // since the last one; beyond 1e6 the lattice is not a packing's (and would overflow M).
+            if (!(std::abs(k) <= 1e6))
+              throw RunError("periodic cell too skewed to reduce: lattice vector " + std::to_string(a) +
+                             " projects " + std::to_string(k) + " times lattice vector " + std::to_string(c) +
+                             " (at most 1e6)");
             if (k != 0.0)
               {
                 h.col(a) -= k * h.col(c);

@@ -326,6 +326,12 @@ void read_sphere_list(PeriodicCell &cell, std::istream &is, const std::string &p
         throw InputError("sphere list '" + path + "': the cell is " + std::to_string(height) +
                          " m high along lattice vector " + std::to_string(k) + ", more than 1e6 times the largest "
                          "diameter " + std::to_string(2.0 * r_max) + " m (wrong units?)");
+      // A sphere wider than the cell overlaps its own images (found by fuzz/fuzz_sphere_list:
+      // a 6e15 m radius hid an 8e10 m lattice vector from the check above).
+      if (!(height >= 2.0 * r_max))
+        throw InputError("sphere list '" + path + "': the cell is " + std::to_string(height) +
+                         " m high along lattice vector " + std::to_string(k) + ", less than the largest "
+                         "diameter " + std::to_string(2.0 * r_max) + " m");
     }
   cell.grains = std::move(g);
   cell.h      = h;

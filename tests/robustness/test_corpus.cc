@@ -51,7 +51,7 @@ TEST(Corpus, FoundCrashesAreRefused)
           }
         catch (const meniscus::dem::InputError &e)
           {
-            EXPECT_NE(std::string(e.what()).find("more than 1e6 times the largest"), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find("the largest diameter"), std::string::npos) << e.what();
           }
       }
 }

@@ -365,7 +365,10 @@ TEST(HardCases, TimeStepAtTheLimitRunsAboveItIsCaughtBeforeOutput)
     EXPECT_TRUE(all_finite(c));
     std::filesystem::remove_all(dir);
   }
-  for (double factor : {1.2, 2.5, 5.0})
+  // Certainly unstable: above 2 sqrt(m_eff/k_n) = 1.41 sqrt(m_min/k_n) even the slowest mode of
+  // two smallest grains in contact diverges. Between 0.8 and 1.41 whether a packing goes unstable
+  // depends on its contacts (1.2 did in one build's packing and not in another's).
+  for (double factor : {1.6, 2.5, 5.0})
     {
       PeriodicCell c = loaded_packing();
       c.set_time_step_factor(factor, /*force=*/true);

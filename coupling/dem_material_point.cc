@@ -56,6 +56,17 @@ double largest_strain_difference(const dem::Mat3 &a, const dem::Mat3 &b)
 }
 } // namespace
 
+void DemMaterialPoint::set_trial_without_dem(const dem::HomogenizedResponse &response, double alpha,
+                                             const dem::Mat3 &h, bool is_committed, bool approximate)
+{
+  trial_response_     = response;
+  trial_alpha_        = alpha;
+  trial_H_            = h;
+  trial_ok_           = true;
+  trial_is_committed_ = is_committed;
+  trial_approximate_  = approximate;
+}
+
 fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
 {
   const dem::Mat3 h = to_eigen(H);
@@ -74,13 +85,8 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
         }
       if (h.isZero(0.0))
         {
-          trial_response_     = committed_response_;
-          trial_alpha_        = committed_alpha_;
-          trial_wall_         = 0.0;
-          trial_H_            = h;
-          trial_ok_           = true;
-          trial_is_committed_ = true;
-          trial_approximate_  = false;
+          set_trial_without_dem(committed_response_, committed_alpha_, h, true, false);
+          trial_wall_ = 0.0;
           ++n_reused_;
           ++dem_update_stats().reused;
           return answer();
@@ -89,12 +95,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
   if (settings_->reuse_unchanged_increment && exact_ok_ && h == exact_H_)
     {
       // Back to the increment of the last DEM answer (a re-check after tangent answers).
-      trial_response_     = exact_response_;
-      trial_alpha_        = exact_alpha_;
-      trial_H_            = h;
-      trial_ok_           = true;
-      trial_is_committed_ = false;
-      trial_approximate_  = false;
+      set_trial_without_dem(exact_response_, exact_alpha_, h, false, false);
       ++n_reused_;
       ++dem_update_stats().reused;
       return answer();
@@ -109,19 +110,15 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       for (int p = 0; p < 6; ++p)
         e[p] = de(dem::voigt_i[p], dem::voigt_j[p]) * (p < 3 ? 1.0 : 2.0);
       const Eigen::Matrix<double, 6, 1> ds = exact_response_.tangent * e;
-      trial_response_ = exact_response_;
+      dem::HomogenizedResponse r = exact_response_;
       for (int p = 0; p < 6; ++p)
         {
-          trial_response_.stress(dem::voigt_i[p], dem::voigt_j[p]) += ds[p];
+          r.stress(dem::voigt_i[p], dem::voigt_j[p]) += ds[p];
           if (p >= 3)
-            trial_response_.stress(dem::voigt_j[p], dem::voigt_i[p]) += ds[p];
+            r.stress(dem::voigt_j[p], dem::voigt_i[p]) += ds[p];
         }
-      trial_response_.steps = 0;
-      trial_alpha_          = exact_alpha_;
-      trial_H_              = h;
-      trial_ok_             = true;
-      trial_is_committed_   = false;
-      trial_approximate_    = true;
+      r.steps = 0;
+      set_trial_without_dem(r, exact_alpha_, h, false, true);
       ++n_tangent_answers_;
       ++dem_update_stats().tangent_answers;
       return answer();

@@ -68,6 +68,10 @@ public:
 
 private:
   std::vector<double> fields_of(const dem::PeriodicCell &c, const dem::HomogenizedResponse &r, double wall) const;
+  /// Makes `response` the trial answer to increment h without a DEM run (a reused answer, or
+  /// one from the tangent when `approximate`); trial_ keeps its cell.
+  void set_trial_without_dem(const dem::HomogenizedResponse &response, double alpha, const dem::Mat3 &h,
+                             bool is_committed, bool approximate);
 
   std::shared_ptr<const DemPointSettings> settings_;
   dem::PeriodicCell         committed_, trial_;

@@ -185,10 +185,16 @@ int main(int argc, char **argv)
         quick = true;
       else if (!std::strcmp(argv[k], "--no-periodic"))
         periodic = false;
-      else if (!std::strcmp(argv[k], "--water-rule") && k + 1 < argc && !std::strcmp(argv[k + 1], "free-water"))
-        water_rule = WaterRule::free_water, ++k;
-      else if (!std::strcmp(argv[k], "--water-rule") && k + 1 < argc && !std::strcmp(argv[k + 1], "redistribute"))
-        water_rule = WaterRule::redistribute, ++k;
+      else if (!std::strcmp(argv[k], "--water-rule") && k + 1 < argc)
+        {
+          const std::string rule = argv[++k];
+          if (rule != "free-water" && rule != "redistribute")
+            {
+              std::cerr << "bench_seed_table1: --water-rule '" << rule << "' is not allowed: free-water or redistribute\n";
+              return 2;
+            }
+          water_rule = rule == "redistribute" ? WaterRule::redistribute : WaterRule::free_water;
+        }
       else if (!std::strcmp(argv[k], "--jobs") && k + 1 < argc)
         jobs = std::max(1, std::atoi(argv[++k]));
       else

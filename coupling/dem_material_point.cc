@@ -39,8 +39,9 @@ fem::SymmetricTensor<4, 3> to_symmetric_tensor(const dem::Mat6 &c)
   return t;
 }
 
-DemMaterialPoint::DemMaterialPoint(std::shared_ptr<const DemPointSettings> settings, dem::PeriodicCell cell)
-  : settings_(std::move(settings)), committed_(std::move(cell))
+DemMaterialPoint::DemMaterialPoint(std::shared_ptr<const DemPointSettings> settings, dem::PeriodicCell cell,
+                                   std::function<double(double)> water_content_at)
+  : settings_(std::move(settings)), water_content_at_(std::move(water_content_at)), committed_(std::move(cell))
 {
   // The committed response describes the state as given: its stress and network tangent.
   committed_response_.stress  = 0.5 * (committed_.stress() + committed_.stress().transpose());
@@ -65,25 +66,49 @@ void DemMaterialPoint::set_trial_without_dem(const dem::HomogenizedResponse &res
   trial_ok_           = true;
   trial_is_committed_ = is_committed;
   trial_approximate_  = approximate;
+  trial_time_         = time_;
+}
+
+double DemMaterialPoint::target_water_content() const
+{
+  if (!water_content_at_)
+    return committed_.water.content;
+  const double w = water_content_at_(time_);
+  if (!(w >= 0.0 && w <= 1.0))
+    throw dem::InputError("subsection 'DEM cells': water content evaluates to " + std::to_string(w) +
+                          " at a Gauss point at pseudo-time t = " + std::to_string(time_) +
+                          "; allowed: 0 <= w <= 1");
+  return w;
+}
+
+dem::PeriodicCell DemMaterialPoint::trial_start() const
+{
+  dem::PeriodicCell c = committed_;
+  const double      w = target_water_content();
+  if (w != c.water.content)
+    c.set_water_content(w);
+  return c;
 }
 
 fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
 {
   const dem::Mat3 h = to_eigen(H);
+  // A wetting or drying stage: the committed state is no longer the answer to a zero increment.
+  const bool water_changes = target_water_content() != committed_.water.content;
   const auto answer = [this]() -> fem::MaterialResponse {
     return {to_symmetric_tensor(trial_response_.stress), to_symmetric_tensor(trial_response_.tangent)};
   };
   if (settings_->reuse_unchanged_increment)
     {
       // Bitwise comparison on purpose: only an identical increment has an identical answer.
-      const bool same_as_trial = trial_ok_ && !trial_approximate_ && h == trial_H_;
+      const bool same_as_trial = trial_ok_ && !trial_approximate_ && h == trial_H_ && trial_time_ == time_;
       if (same_as_trial)
         {
           ++n_reused_;
           ++dem_update_stats().reused;
           return answer();
         }
-      if (h.isZero(0.0))
+      if (h.isZero(0.0) && !water_changes)
         {
           set_trial_without_dem(committed_response_, committed_alpha_, h, true, false);
           trial_wall_ = 0.0;
@@ -92,7 +117,8 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
           return answer();
         }
     }
-  if (settings_->reuse_unchanged_increment && exact_ok_ && h == exact_H_)
+  const bool exact_is_current = exact_ok_ && exact_time_ == time_;
+  if (settings_->reuse_unchanged_increment && exact_is_current && h == exact_H_)
     {
       // Back to the increment of the last DEM answer (a re-check after tangent answers).
       set_trial_without_dem(exact_response_, exact_alpha_, h, false, false);
@@ -100,7 +126,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       ++dem_update_stats().reused;
       return answer();
     }
-  if (settings_->tangent_answer_tolerance > 0.0 && !exact_only_ && exact_ok_ &&
+  if (settings_->tangent_answer_tolerance > 0.0 && !exact_only_ && exact_is_current &&
       largest_strain_difference(h, exact_H_) <= settings_->tangent_answer_tolerance)
     {
       // sigma_a + C_a : sym(H - H_a), Voigt with tensor shear strains counted twice.
@@ -125,7 +151,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
     }
 
   const auto t0 = std::chrono::steady_clock::now();
-  trial_ = committed_;
+  trial_ = trial_start();
   trial_response_ = dem::apply_increment(trial_, h, settings_->homogenization);
   if (settings_->tangent == TangentKind::perturbation && !trial_response_.fallback)
     {
@@ -138,7 +164,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
           const int i = dem::voigt_i[q], j = dem::voigt_j[q];
           e(i, j) += 0.5 * settings_->perturbation;
           e(j, i) += 0.5 * settings_->perturbation;
-          dem::PeriodicCell probe = committed_;
+          dem::PeriodicCell probe = trial_start();
           const auto r = dem::apply_increment(probe, h + e, settings_->homogenization);
           const dem::Mat3 ds = r.stress - trial_response_.stress;
           for (int p = 0; p < 6; ++p)
@@ -170,6 +196,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
   trial_is_committed_ = false;
   trial_approximate_  = false;
   trial_H_            = h;
+  trial_time_         = time_;
   trial_wall_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   step_dem_wall_ += trial_wall_;
   ++n_dem_runs_;
@@ -178,6 +205,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       exact_H_        = h;
       exact_response_ = trial_response_;
       exact_alpha_    = trial_alpha_;
+      exact_time_     = time_;
       exact_ok_       = true;
     }
   dem_update_stats().wall_s.push_back(trial_wall_);
@@ -274,7 +302,7 @@ std::vector<std::string> DemMaterialPoint::field_names() const
   return {"solid_fraction [-]", "coordination [-]", "liquid_bonds_per_grain [-]", "n_bridges [-]",
           "capillary_share_of_p [-]", "fabric_anisotropy [-]", "dem_steps [-]", "update_wall_time [s]",
           "fallback_tangent [-]", "dem_runs [-]", "reused_answers [-]", "tangent_answers [-]",
-          "step_dem_wall_time [s]"};
+          "step_dem_wall_time [s]", "water_content [-]"};
 }
 
 std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, const dem::HomogenizedResponse &r,
@@ -285,7 +313,7 @@ std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, cons
   return {c.solid_fraction(), 2.0 * c.n_contacts() / n, 2.0 * c.n_bridges() / n, double(c.n_bridges()),
           std::abs(p) > 0 ? dem::mean_pressure(c.stress_capillary()) / p : 0.0, dem::fabric_anisotropy(c),
           double(r.steps), wall, r.fallback ? 1.0 : 0.0, n_dem_runs_, n_reused_, n_tangent_answers_,
-          committed_cost_};
+          committed_cost_, c.water.content};
 }
 
 std::vector<double> DemMaterialPoint::field_values() const

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <memory>
 
 #include "dem/homogenization.h"
@@ -46,7 +47,10 @@ struct DemPointSettings
 class DemMaterialPoint : public fem::MaterialPoint
 {
 public:
-  DemMaterialPoint(std::shared_ptr<const DemPointSettings> settings, dem::PeriodicCell cell);
+  /// `water_content_at` is w(t) at this point [-] as a function of the pseudo-time (wetting and
+  /// drying stages); empty: the cell keeps the water content it was given.
+  DemMaterialPoint(std::shared_ptr<const DemPointSettings> settings, dem::PeriodicCell cell,
+                   std::function<double(double t)> water_content_at = {});
 
   fem::MaterialResponse update(const fem::Tensor<2, 3> &displacement_gradient_increment) override;
   void commit() override;
@@ -59,6 +63,7 @@ public:
   double cost() const override;
   bool approximate() const override { return trial_ok_ && trial_approximate_; }
   void set_exact(bool exact) override { exact_only_ = exact; }
+  void set_time(double t) override { time_ = t; }
   std::vector<std::string> field_names() const override;
   std::vector<double> field_values() const override;
   std::unique_ptr<fem::MaterialPoint> clone() const override;
@@ -73,7 +78,18 @@ private:
   void set_trial_without_dem(const dem::HomogenizedResponse &response, double alpha, const dem::Mat3 &h,
                              bool is_committed, bool approximate);
 
+  /// Water content the trial state must have at time_ [-].
+  double target_water_content() const;
+  /// The committed cell as the start of a trial: with the water content of time_ (the bridges
+  /// rescaled at the committed structure, as dem::PeriodicCell::set_water_content does).
+  dem::PeriodicCell trial_start() const;
+
   std::shared_ptr<const DemPointSettings> settings_;
+  std::function<double(double)> water_content_at_;
+  double                    time_ = 0.0;
+  /// Pseudo-times of the trial answer and of the exact answer: an answer is reused only at its
+  /// own time (the water content may differ at another).
+  double                    trial_time_ = 0.0, exact_time_ = 0.0;
   dem::PeriodicCell         committed_, trial_;
   dem::HomogenizedResponse  committed_response_, trial_response_;
   bool                      trial_ok_ = false;

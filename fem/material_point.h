@@ -75,6 +75,10 @@ public:
   virtual bool approximate() const { return false; }
   /// While true, update() must answer exactly (no approximate answer).
   virtual void set_exact(bool) {}
+  /// Pseudo-time t of the state the coming update() calls compute (the end of the load step
+  /// being tried) [-]. A material whose properties follow the load program (the water content
+  /// of a DEM cell in a wetting stage) reads it; the default ignores it.
+  virtual void set_time(double) {}
 
   /// Names of the scalar fields this material exposes for output, with units, e.g.
   /// "equivalent_plastic_strain [-]". Same list for every point of one material.

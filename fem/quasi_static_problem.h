@@ -12,7 +12,10 @@
 // changes.
 //
 // Load program. Every load (prescribed displacement, traction, body force) is a function of one
-// pseudo-time t in [0, end_time]; the problem advances t with adaptive steps.
+// load time s; the problem advances a pseudo-time t in [0, end_time] with adaptive steps, and
+// s = load_time(t) (the identity unless the problem says otherwise). A map that holds s while t
+// runs keeps the boundary loads where they are while a material property follows t (a wetting
+// stage of DEM cells, MaterialPoint::set_time); one that decreases unloads.
 #pragma once
 
 #include <deal.II/base/conditional_ostream.h>
@@ -84,6 +87,8 @@ struct BoundaryValueProblem
   std::function<Tensor<1, dim>(const Point<dim> &, double t)> body_force;
   MaterialFactory<dim>                                      material;
   double                                                    end_time = 1.0; ///< pseudo-time [-]
+  /// s(t), the load time at which the loads above are evaluated; empty: s = t.
+  std::function<double(double t)>                           load_time;
 };
 
 /// Newton-Raphson. Convergence on the residual force of the free degrees of freedom:
@@ -188,6 +193,9 @@ public:
   RunResult run();
   /// One step to time t_new from the committed state; true if Newton converged (then committed).
   bool solve_step(double t_new);
+
+  /// The load time s(t) of the problem's load program at pseudo-time t [-].
+  double load_time(double t) const { return problem_.load_time ? problem_.load_time(t) : t; }
 
   /// Called after each converged step (history rows).
   std::function<void(double t)> on_step;

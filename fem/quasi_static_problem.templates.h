@@ -103,9 +103,14 @@ dealii::types::global_dof_index QuasiStaticProblem<dim>::n_dofs() const
 template <int dim>
 void QuasiStaticProblem<dim>::setup()
 {
-  dealii::TimerOutput::Scope scope(timer_, "setup");
-  problem_.make_mesh(triangulation_);
-  distribute();
+  {
+    dealii::TimerOutput::Scope scope(timer_, "setup");
+    problem_.make_mesh(triangulation_);
+    distribute();
+  }
+  // Outside the timer scope: a material factory that refuses its input (std::invalid_argument
+  // or the caller's own error type) must reach the caller without the timer's notes about an
+  // uncaught exception.
   create_materials();
   pcout_ << problem_.name << ": " << triangulation_.n_global_active_cells() << " cells, "
          << dof_handler_.n_dofs() << " dofs, Q" << fe_.degree << ", "
@@ -342,15 +347,16 @@ void QuasiStaticProblem<dim>::make_constraints(double t, bool homogeneous)
   dealii::DoFTools::make_hanging_node_constraints(dof_handler_, constraints_);
   // Later conditions win on shared dofs (corners), so the order of the list is the priority.
   std::map<dealii::types::global_dof_index, double> values;
+  const double s = load_time(t);
   for (const auto &c : problem_.displacements)
     {
-      if (!(t > c.active_after))
+      if (!(s > c.active_after))
         continue;
       dealii::ComponentMask mask(dim, false);
       mask.set(c.component, true);
       std::map<dealii::types::global_dof_index, double> these;
       dealii::VectorTools::interpolate_boundary_values(dof_handler_, c.boundary,
-                                                       internal::ComponentValue<dim>(c, t), these, mask);
+                                                       internal::ComponentValue<dim>(c, s), these, mask);
       const bool relative = std::isfinite(c.active_after);
       for (const auto &[dof, v] : these)
         {
@@ -394,7 +400,8 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
     increment_ = d;
   }
 
-  const unsigned int n_q = quadrature_.size(), n_dofs_cell = fe_.n_dofs_per_cell();
+  const double          s   = load_time(t); // loads at load time s, materials at pseudo-time t
+  const unsigned int    n_q = quadrature_.size(), n_dofs_cell = fe_.n_dofs_per_cell();
   dealii::FEValues<dim> fe_values(fe_, quadrature_,
                                   dealii::update_values | dealii::update_gradients |
                                     dealii::update_quadrature_points | dealii::update_JxW_values);
@@ -429,6 +436,7 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
           for (unsigned int i = 0; i < dim; ++i)
             for (unsigned int j = 0; j < dim; ++j)
               H[i][j] = grads[q][i][j];
+          data[q]->material->set_time(t);
           const MaterialResponse r = data[q]->material->update(H);
           data[q]->trial_strain    = data[q]->committed_strain + dealii::symmetrize(H);
           const double JxW         = fe_values.JxW(q);
@@ -439,7 +447,7 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
                   C[i][j][k][l] = r.tangent[i][j][k][l] * JxW;
           Tensor<1, dim> body;
           if (problem_.body_force)
-            body = problem_.body_force(fe_values.quadrature_point(q), t);
+            body = problem_.body_force(fe_values.quadrature_point(q), s);
           for (unsigned int a = 0; a < n_dofs_cell; ++a)
             shape_grad[a] = fe_values.shape_grad(a, q);
           for (unsigned int a = 0; a < n_dofs_cell; ++a)
@@ -482,7 +490,7 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
                   fe_face.reinit(cell, f);
                   for (unsigned int q = 0; q < face_quadrature_.size(); ++q)
                     {
-                      const auto tr = tc.traction(fe_face.quadrature_point(q), fe_face.normal_vector(q), t);
+                      const auto tr = tc.traction(fe_face.quadrature_point(q), fe_face.normal_vector(q), s);
                       for (unsigned int a = 0; a < n_dofs_cell; ++a)
                         cell_rhs(a) += tr[comp[a]] * fe_face.shape_value(a, q) * fe_face.JxW(q);
                     }

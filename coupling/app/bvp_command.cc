@@ -5,6 +5,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <memory>
 #include <algorithm>
 #include <filesystem>
 #include <numeric>
@@ -42,10 +44,20 @@ struct ProblemParameters
   unsigned int fe_degree = 2, quadrature_points = 0;
   std::string  mesh_file;
   double       gravity = 9.81;
+  std::string  load_program;
 
   static void declare(ParameterHandler &prm)
   {
     prm.enter_subsection("Problem");
+    app::declare(prm, "load program", "", Anything(),
+                 "Piecewise-linear load time s(t) as pseudo-time:load-time pairs [-], e.g. "
+                 "'0:0, 1:1, 2:1, 3:2': the loads of the problem's own program (footing pushed for "
+                 "s in [1, 2], gravity factor s of a vertical cut, axial strain of a DEM biaxial "
+                 "over s in [0, 2]) are evaluated at s(t), so a stage where s stays constant holds "
+                 "the boundary loads (a wetting or drying stage, with a water content that is a "
+                 "function of t) and one where s decreases unloads. Starts at 0:0, t strictly "
+                 "increasing, 0 <= s <= the end of the problem's own program; the run ends at the "
+                 "last t. Empty: s = t.");
     app::declare(prm, "type", "biaxial", Selection("biaxial|footing|vertical-cut|triaxial"),
                  "biaxial: plane-strain compression between smooth platens (subsection Compression "
                  "test); footing: rigid strip footing on a layer (Footing); vertical-cut: gravity "
@@ -72,6 +84,7 @@ struct ProblemParameters
     quadrature_points = prm.get_integer("quadrature points");
     mesh_file         = prm.get("mesh file");
     gravity           = prm.get_double("gravity");
+    load_program      = prm.get("load program");
     prm.leave_subsection();
     if (!mesh_file.empty() && !std::filesystem::is_regular_file(mesh_file))
       throw dem::InputError("subsection 'Problem': mesh file = '" + mesh_file + "' does not exist");
@@ -400,6 +413,65 @@ void declare_bvp(ParameterHandler &prm)
   SolverSection::declare(prm);
 }
 
+/// The breakpoints (t_k, s_k) of 'load program' (empty text: none), validated against the
+/// end of the problem's own program.
+std::vector<std::pair<double, double>> parse_load_program(const std::string &text, double own_end)
+{
+  std::vector<std::pair<double, double>> points;
+  if (text.find_first_not_of(" \t") == std::string::npos)
+    return points;
+  const auto refuse = [&](const std::string &why) {
+    return dem::InputError("subsection 'Problem': load program = '" + text + "': " + why);
+  };
+  for (const std::string &item : dealii::Utilities::split_string_list(text, ','))
+    {
+      const auto colon = item.find(':');
+      double     t = 0, v = 0;
+      std::size_t used_t = 0, used_v = 0;
+      try
+        {
+          if (colon == std::string::npos)
+            throw std::invalid_argument("no colon");
+          const std::string a = dealii::Utilities::trim(item.substr(0, colon));
+          const std::string b = dealii::Utilities::trim(item.substr(colon + 1));
+          t = std::stod(a, &used_t);
+          v = std::stod(b, &used_v);
+          if (used_t != a.size() || used_v != b.size())
+            throw std::invalid_argument("trailing text");
+        }
+      catch (const std::exception &)
+        {
+          throw refuse("'" + item + "' is not a pair t:s of two numbers");
+        }
+      if (!std::isfinite(t) || !std::isfinite(v))
+        throw refuse("'" + item + "' is not finite");
+      if (v < 0 || v > own_end * (1 + 1e-12))
+        throw refuse("load time " + MaterialParameters::prm_value(v) + " is outside the problem's program [0, " +
+                     MaterialParameters::prm_value(own_end) + "]");
+      if (!points.empty() && !(t > points.back().first))
+        throw refuse("pseudo-times must increase strictly (" + MaterialParameters::prm_value(t) + " after " +
+                     MaterialParameters::prm_value(points.back().first) + ")");
+      points.emplace_back(t, v);
+    }
+  if (points.size() < 2 || points.front().first != 0.0 || points.front().second != 0.0)
+    throw refuse("it needs at least two pairs and must start at 0:0");
+  return points;
+}
+
+/// s(t) by linear interpolation between the breakpoints (constant beyond the last one).
+double interpolate_load_time(const std::vector<std::pair<double, double>> &points, double t)
+{
+  const auto upper = std::upper_bound(points.begin(), points.end(), t,
+                                      [](double x, const std::pair<double, double> &p) { return x < p.first; });
+  if (upper == points.begin())
+    return points.front().second;
+  if (upper == points.end())
+    return points.back().second;
+  const auto lower = upper - 1;
+  const double f = (t - lower->first) / (upper->first - lower->first);
+  return lower->second + f * (upper->second - lower->second);
+}
+
 std::string csv_line(const std::vector<double> &v)
 {
   std::ostringstream os;
@@ -454,336 +526,381 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
           dc.value = [=](const dealii::Point<dim> &, double t) { return -strain * height * t / end; };
     }
 
-  fem::OutputSettings output = solver.output;
-  output.directory           = output.write_vtu ? dir : std::string();
-  fem::QuasiStaticProblem<dim> problem(MPI_COMM_WORLD, bvp, {problem_prm.fe_degree, problem_prm.quadrature_points},
-                                       solver.newton, solver.stepping, solver.linear, output);
-
-  std::string history;
-  for (std::size_t i = 0; i < header.size(); ++i)
-    history += (i ? "," : "") + header[i];
-  history += "\n";
-  double peak = 0; // largest axial deviator, footing pressure or gravity factor reached
-  problem.on_step = [&](double t) {
-    std::vector<double> row;
-    if constexpr (dim == 2)
-      {
-        if (problem_prm.type == "footing")
-          row = fem::footing_history_row(problem, footing, t), peak = std::max(peak, row[2]);
-        else if (problem_prm.type == "vertical-cut")
-          row = fem::cut_history_row(problem, cut, t), peak = t;
-        else
-          row = fem::compression_history_row<2>(problem, compression, t), peak = std::max(peak, row[5]);
-      }
-    else
-      row = fem::compression_history_row<3>(problem, compression, t), peak = std::max(peak, row[5]);
-    if (material.name == "dem" && problem_prm.type != "footing" && problem_prm.type != "vertical-cut")
-      row[1] = compression.final_axial_strain * t / bvp.end_time; // axial loading over all of t (see above)
-    history += csv_line(row);
-    if (root)
-      io::write_file_atomically(dir + "/history.csv", history);
-  };
-  // Checkpoints. Set N (N = converged load steps so far) is <dir>/checkpoint-N.RANK.checkpoint
-  // (per-rank files with format version and checksum, written by the problem) plus
-  // <dir>/checkpoint-N.history.csv (rank 0); then <dir>/checkpoint.index (atomic) names the
-  // latest and the previous complete set, and older sets are removed. A crash at any point
-  // leaves the index naming two complete sets (or one). `--restart` takes the latest set that
-  // verifies, falling back to the previous one if the latest is damaged or truncated, and keeps
-  // only history rows at or before the restored time.
-  const std::string  index_file = dir + "/checkpoint.index";
-  const unsigned int interval   = prm.get_integer("checkpoint interval");
-  const auto set_name = [&dir](unsigned int n) {
-    std::ostringstream os;
-    os << dir << "/checkpoint-" << std::setw(6) << std::setfill('0') << n;
-    return os.str();
-  };
-  // (sequence, number of ranks) of the sets the index names, newest first
-  std::vector<std::pair<unsigned int, unsigned int>> sets;
-  const auto read_index = [&]() {
-    sets.clear();
-    std::ifstream in(index_file);
-    std::string   line;
-    if (!in || !std::getline(in, line) || line != "meniscus checkpoint index 1")
-      return false;
-    while (std::getline(in, line))
-      {
-        std::istringstream is(line);
-        std::string        which;
-        unsigned int       n = 0, ranks = 0;
-        if (!(is >> which >> n >> ranks) || (which != "latest" && which != "previous"))
-          return false;
-        sets.emplace_back(n, ranks);
-      }
-    return !sets.empty();
-  };
-  if (context.restart)
+  // The load program: the problem's loads at s(t); the run covers the program's pseudo-time.
+  const double own_end = bvp.end_time;
+  const auto   program = parse_load_program(problem_prm.load_program, own_end);
+  if (!program.empty())
     {
-      if (!read_index())
-        throw dem::InputError("bvp --restart: " + index_file +
-                              " is missing or unreadable: no checkpoint to restart from (was "
-                              "'checkpoint interval' > 0 in the earlier run?)");
-      std::string reasons;
-      bool        restored = false;
-      for (std::size_t k = 0; k < sets.size() && !restored; ++k)
-        {
-          const std::string set = set_name(sets[k].first);
-          std::string       why;
-          try
-            {
-              why = problem.verify_checkpoint(set);
-            }
-          catch (const fem::CheckpointVersionError &e)
-            {
-              throw dem::InputError(std::string("bvp --restart: ") + e.what());
-            }
-          if (why.empty() && !std::filesystem::is_regular_file(set + ".history.csv"))
-            why = set + ".history.csv is missing";
-          if (!why.empty())
-            {
-              if (root)
-                std::cerr << "bvp --restart: " << why
-                          << (k + 1 < sets.size() ? "; falling back to the previous checkpoint\n" : "\n");
-              reasons += (reasons.empty() ? "" : "; ") + why;
-              continue;
-            }
-          try
-            {
-              problem.load_checkpoint(set);
-            }
-          catch (const std::runtime_error &e)
-            {
-              throw dem::InputError(std::string("bvp --restart: ") + e.what());
-            }
-          std::ifstream is(set + ".history.csv");
-          std::string   line, kept;
-          std::getline(is, line); // header
-          kept = line + "\n";
-          // Rows up to the checkpoint's time; the CSV prints 10 significant digits (csv_line), so
-          // the comparison allows 1e-9 relative: t = 2/3 is written 0.6666666667.
-          while (std::getline(is, line))
-            if (!line.empty() && std::stod(line.substr(0, line.find(','))) <= problem.time() * (1 + 1e-9))
-              kept += line + "\n";
-          history = kept;
-          // history.csv describes the restored state at once (a run that wrote past the
-          // checkpoint, then failed, must not leave its rows behind)
-          if (root)
-            io::write_file_atomically(dir + "/history.csv", history);
-          if (root)
-            std::cout << "bvp: restarting from the checkpoint at t = " << problem.time() << " ("
-                      << set << ", step " << problem.steps_done() << ")\n";
-          restored = true;
-          // The damaged newer set is no longer named; the next checkpoint overwrites it.
-          sets.resize(k + 1);
-        }
-      if (!restored)
-        throw dem::InputError("bvp --restart: no usable checkpoint in " + dir + ": " + reasons);
+      bvp.end_time  = program.back().first;
+      bvp.load_time = [program](double t) { return interpolate_load_time(program, t); };
     }
-  const auto write_checkpoint = [&]() {
-    const unsigned int n     = problem.steps_done();
-    const unsigned int ranks = dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD);
-    const std::string  set   = set_name(n);
-    problem.save_checkpoint(set); // collective; throws on every rank if any rank failed
-    // Every rank computes the same index (the set list is the same everywhere); rank 0 writes.
-    std::vector<std::pair<unsigned int, unsigned int>> named{{n, ranks}};
-    for (const auto &s : sets)
-      if (s.first != n)
-        {
-          named.push_back(s);
-          break;
-        }
-    std::string error;
-    if (root)
-      try
-        {
-          io::write_file_atomically(set + ".history.csv", history);
-          std::ostringstream os;
-          os << "meniscus checkpoint index 1\n";
-          for (std::size_t k = 0; k < named.size(); ++k)
-            os << (k == 0 ? "latest " : "previous ") << named[k].first << " " << named[k].second << "\n";
-          io::write_file_atomically(index_file, os.str());
-          // Only now, with the index naming the two newest sets, may older ones go.
-          for (const auto &s : sets)
-            if (std::find(named.begin(), named.end(), s) == named.end())
-              {
-                std::error_code ec;
-                for (unsigned int r = 0; r < s.second; ++r)
-                  std::filesystem::remove(set_name(s.first) + "." + std::to_string(r) + ".checkpoint", ec);
-                std::filesystem::remove(set_name(s.first) + ".history.csv", ec);
-              }
-        }
-      catch (const std::exception &e)
-        {
-          error = e.what();
-        }
-    if (dealii::Utilities::MPI::max(error.empty() ? 0 : 1, MPI_COMM_WORLD))
-      throw std::runtime_error("checkpoint " + set + " could not be completed" +
-                               (error.empty() ? "" : ": " + error) + "; the previous checkpoint is intact");
-    sets = named;
-  };
-
-  // Wall time of every converged load step (from the end of the previous one, so cut-backs
-  // count where they happen) and per Newton iteration of that step.
-  std::vector<double> step_wall, iteration_wall;
-  auto last_step_end = std::chrono::steady_clock::now();
-  {
-    const auto history_on_step = problem.on_step;
-    problem.on_step = [&, history_on_step](double t) {
-      history_on_step(t);
-      const auto now = std::chrono::steady_clock::now();
-      const double s = std::chrono::duration<double>(now - last_step_end).count();
-      last_step_end = now;
-      step_wall.push_back(s);
-      iteration_wall.push_back(s / std::max<std::size_t>(1, problem.residual_history().back().size()));
-    };
-  }
-  // Load balancing between load steps, before the checkpoint so that a checkpoint records the
-  // partition the next step runs on. Measured imbalance (largest over mean of the ranks' DEM
-  // wall time in the step) is recorded for every step, before any repartition of that step.
-  const unsigned int  balance_interval  = prm.get_integer("load balancing interval");
-  const double        balance_threshold = prm.get_double("load balancing threshold");
-  std::vector<double> measured_imbalance;
-  const auto user_on_step = problem.on_step;
-  problem.on_step = [&, user_on_step](double t) {
-    user_on_step(t);
-    measured_imbalance.push_back(problem.imbalance());
-    if (balance_interval > 0 && problem.steps_done() % balance_interval == 0)
-      problem.balance_load(balance_threshold);
-    if (interval > 0 && problem.steps_done() % interval == 0)
-      write_checkpoint();
-  };
-  bool stalled = false;
-  problem.checkpoint_hook = [&](double t) {
-    stalled = true;
-    if (root)
-      std::cout << "bvp: no equilibrium beyond t = " << t << "; the last converged state is the limit state\n";
-  };
-
-  if (const double budget = prm.get_double("maximum wall time"); budget > 0)
-    problem.stop_requested = [budget, t0]() {
-      // rank 0's clock decides, so that every rank stops after the same step
-      double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      elapsed = dealii::Utilities::MPI::broadcast(MPI_COMM_WORLD, elapsed, 0);
-      return elapsed > budget;
-    };
-  last_step_end     = std::chrono::steady_clock::now();
-  const auto result = problem.run();
-  if (root)
-    problem.timer().print_summary();
-
-  io::Json r;
-  r.set("problem", problem_prm.type);
-  r.set("dimension", dim);
-  r.set("material", material.name);
-  r.set("cells", static_cast<long>(problem.triangulation().n_global_active_cells()));
-  r.set("dofs", static_cast<long>(problem.n_dofs()));
-  r.set("mpi_ranks", static_cast<long>(dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD)));
-  r.set("completed", result.completed);
-  r.set("stopped_at_minimum_step", stalled);
-  r.set("stop_reason", result.stop_reason);
-  r.set("final_pseudo_time", result.final_time);
-  r.set("steps", static_cast<long>(result.steps));
-  r.set("cutbacks", static_cast<long>(result.cutbacks));
-  r.set("newton_iterations", static_cast<long>(result.newton_iterations));
-  r.set("sign_convention", "history.csv: compression positive (soil mechanics); VTU stress: tension positive");
-  if (problem_prm.type == "footing")
-    {
-      r.set("peak_footing_pressure_Pa", peak);
-      if (material.name == "drucker-prager" && material.dp.friction_angle == 0 && material.dp.cohesion > 0)
-        r.set("peak_pressure_over_prandtl", peak / ((2 + M_PI) * material.dp.cohesion));
-    }
-  else if (problem_prm.type == "vertical-cut")
-    {
-      const double gamma = material.density * problem_prm.gravity * result.final_time;
-      r.set("last_converged_gravity_factor", result.final_time);
-      r.set("critical_unit_weight_N_per_m3", gamma);
-      if (material.name == "drucker-prager" && material.dp.cohesion > 0)
-        r.set("stability_number_gamma_H_over_c", gamma * cut.height / material.dp.cohesion);
-    }
-  else
-    r.set("peak_deviator_stress_Pa", peak);
   if (material.name == "dem")
     {
-      // Cost figures of the DEM cells, gathered over all ranks.
-      const auto &st = coupling::dem_update_stats();
-      const auto walls = dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.wall_s);
-      const auto steps = dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.steps);
-      std::vector<double> w, n;
-      for (const auto &v : walls)
-        w.insert(w.end(), v.begin(), v.end());
-      for (const auto &v : steps)
-        n.insert(n.end(), v.begin(), v.end());
-      const long reused = dealii::Utilities::MPI::sum(static_cast<long>(st.reused), MPI_COMM_WORLD);
-      const long tangent_answers = dealii::Utilities::MPI::sum(static_cast<long>(st.tangent_answers), MPI_COMM_WORLD);
-      double dem_total = 0;
-      for (double x : w)
-        dem_total += x;
-      const double dem_max_rank = dealii::Utilities::MPI::max(
-        std::accumulate(st.wall_s.begin(), st.wall_s.end(), 0.0), MPI_COMM_WORLD);
-      io::Json c;
-      if (root && !w.empty() && !step_wall.empty())
-        {
-          auto median = [](std::vector<double> v) {
-            std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-            return v[v.size() / 2];
-          };
-          const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          c.set("cell_updates", static_cast<long>(w.size()));
-          c.set("material_point_updates", static_cast<long>(w.size()) + reused + tangent_answers);
-          c.set("updates_reused", static_cast<long>(reused));
-          c.set("updates_answered_from_tangent", static_cast<long>(tangent_answers));
-          c.set("exact_rechecks", static_cast<long>(result.exact_rechecks));
-          c.set("failed_rechecks", static_cast<long>(result.failed_rechecks));
-          c.set("reuse_unchanged_increment", material.dem_cells->settings->reuse_unchanged_increment);
-          c.set("tangent_answer_tolerance", material.dem_cells->settings->tangent_answer_tolerance);
-          c.set("wall_s_per_load_step_median", median(step_wall));
-          c.set("wall_s_per_load_step_max", *std::max_element(step_wall.begin(), step_wall.end()));
-          c.set("wall_s_per_newton_iteration_median", median(iteration_wall));
-          c.set("wall_s_per_newton_iteration_max", *std::max_element(iteration_wall.begin(), iteration_wall.end()));
-          c.set("cell_update_wall_s_median", median(w));
-          c.set("cell_update_wall_s_max", *std::max_element(w.begin(), w.end()));
-          c.set("dem_steps_per_update_median", median(n));
-          c.set("dem_steps_per_update_max", *std::max_element(n.begin(), n.end()));
-          c.set("dem_wall_s_sum_over_ranks", dem_total);
-          c.set("dem_wall_s_busiest_rank", dem_max_rank);
-          c.set("share_of_wall_time_in_dem_busiest_rank", dem_max_rank / run_s);
-          c.set("wall_s_per_load_step", run_s / std::max(1u, result.steps));
-          c.set("wall_s_per_newton_iteration", run_s / std::max(1u, result.newton_iterations));
-          c.set("newton_iterations_per_step", double(result.newton_iterations) / std::max(1u, result.steps));
-        }
-      r.set("dem_costs", c);
+      // A water content that follows t is checked over the whole program before any cell exists.
+      std::vector<double> times;
+      for (int k = 0; k <= 200; ++k)
+        times.push_back(bvp.end_time * k / 200.0);
+      for (const auto &p : program)
+        times.push_back(p.first);
+      material.dem_cells->check_times = times;
     }
-  {
-    // Load balancing: every repartition with the imbalance of the measured costs before and
-    // after it, and the measured imbalance of every step (before that step's repartition).
-    io::Json lb;
-    lb.set("interval", static_cast<long>(balance_interval));
-    lb.set("threshold", balance_threshold);
-    lb.set("repartitions", static_cast<long>(problem.balance_log().size()));
-    std::ostringstream events, per_step;
-    for (const auto &e : problem.balance_log())
-      events << (events.tellp() > 0 ? "; " : "") << "t=" << e.time << ": " << e.imbalance_before << " -> "
-             << e.imbalance_after;
-    for (const double x : measured_imbalance)
-      per_step << (per_step.tellp() > 0 ? " " : "") << x;
-    lb.set("events", events.str());
-    lb.set("measured_imbalance_per_step", per_step.str());
-    r.set("load_balancing", lb);
-  }
-  io::Json timing;
-  for (const auto &[section, seconds] : problem.timer().get_summary_data(dealii::TimerOutput::total_wall_time))
-    timing.set(section + " [s]", seconds);
-  r.set("timing", timing);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (root)
+
+  fem::OutputSettings output = solver.output;
+  output.directory           = output.write_vtu ? dir : std::string();
+  // The problem is owned here so that an exception can destroy it before travelling on: a
+  // deal.II TimerOutput destroyed during unwinding prints a note about skipping its MPI summary,
+  // and a user should see only the error message.
+  auto problem_owner = std::make_unique<fem::QuasiStaticProblem<dim>>(
+    MPI_COMM_WORLD, bvp, fem::FiniteElementSettings{problem_prm.fe_degree, problem_prm.quadrature_points},
+    solver.newton, solver.stepping, solver.linear, output);
+  auto &problem = *problem_owner;
+  try
     {
-      write_summary(dir, "bvp", prm, wall, r);
-      std::cout << "bvp: " << bvp.name << ", " << result.steps << " steps, " << result.cutbacks << " cut-backs, "
-                << result.newton_iterations << " Newton iterations, " << wall << " s; " << result.stop_reason
-                << "\nresults in " << dir << "/ (history.csv, summary.json"
-                << (output.directory.empty() ? "" : ", " + output.base_name + ".pvd") << ")\n";
+      // With a load program the history also shows the pseudo-time t and the load time s (the
+      // problem's own columns are those of its program at s), and, for DEM cells whose water content
+      // follows t, w(t) at the origin.
+      const bool water_follows_time = material.name == "dem" && material.dem_cells->water_depends_on_time();
+      if (!program.empty())
+        header.insert(header.end(), {"program_time [-]", "load_time [-]"});
+      if (water_follows_time)
+        header.push_back("water_content_at_origin [-]");
+      std::string history;
+      for (std::size_t i = 0; i < header.size(); ++i)
+        history += (i ? "," : "") + header[i];
+      history += "\n";
+      double peak = 0; // largest axial deviator, footing pressure or gravity factor reached
+      problem.on_step = [&](double t) {
+        const double        s = problem.load_time(t);
+        std::vector<double> row;
+        if constexpr (dim == 2)
+          {
+            if (problem_prm.type == "footing")
+              row = fem::footing_history_row(problem, footing, s), peak = std::max(peak, row[2]);
+            else if (problem_prm.type == "vertical-cut")
+              row = fem::cut_history_row(problem, cut, s), peak = s;
+            else
+              row = fem::compression_history_row<2>(problem, compression, s), peak = std::max(peak, row[5]);
+          }
+        else
+          row = fem::compression_history_row<3>(problem, compression, s), peak = std::max(peak, row[5]);
+        if (material.name == "dem" && problem_prm.type != "footing" && problem_prm.type != "vertical-cut")
+          row[1] = compression.final_axial_strain * s / own_end; // axial loading over all of s (see above)
+        if (!program.empty())
+          row.insert(row.end(), {t, s});
+        if (water_follows_time)
+          row.push_back(material.dem_cells->water_content({0.0, 0.0, 0.0}, t));
+        history += csv_line(row);
+        if (root)
+          io::write_file_atomically(dir + "/history.csv", history);
+      };
+      // Checkpoints. Set N (N = converged load steps so far) is <dir>/checkpoint-N.RANK.checkpoint
+      // (per-rank files with format version and checksum, written by the problem) plus
+      // <dir>/checkpoint-N.history.csv (rank 0); then <dir>/checkpoint.index (atomic) names the
+      // latest and the previous complete set, and older sets are removed. A crash at any point
+      // leaves the index naming two complete sets (or one). `--restart` takes the latest set that
+      // verifies, falling back to the previous one if the latest is damaged or truncated, and keeps
+      // only history rows at or before the restored time.
+      const std::string  index_file = dir + "/checkpoint.index";
+      const unsigned int interval   = prm.get_integer("checkpoint interval");
+      const auto set_name = [&dir](unsigned int n) {
+        std::ostringstream os;
+        os << dir << "/checkpoint-" << std::setw(6) << std::setfill('0') << n;
+        return os.str();
+      };
+      // (sequence, number of ranks) of the sets the index names, newest first
+      std::vector<std::pair<unsigned int, unsigned int>> sets;
+      const auto read_index = [&]() {
+        sets.clear();
+        std::ifstream in(index_file);
+        std::string   line;
+        if (!in || !std::getline(in, line) || line != "meniscus checkpoint index 1")
+          return false;
+        while (std::getline(in, line))
+          {
+            std::istringstream is(line);
+            std::string        which;
+            unsigned int       n = 0, ranks = 0;
+            if (!(is >> which >> n >> ranks) || (which != "latest" && which != "previous"))
+              return false;
+            sets.emplace_back(n, ranks);
+          }
+        return !sets.empty();
+      };
+      if (context.restart)
+        {
+          if (!read_index())
+            throw dem::InputError("bvp --restart: " + index_file +
+                                  " is missing or unreadable: no checkpoint to restart from (was "
+                                  "'checkpoint interval' > 0 in the earlier run?)");
+          std::string reasons;
+          bool        restored = false;
+          for (std::size_t k = 0; k < sets.size() && !restored; ++k)
+            {
+              const std::string set = set_name(sets[k].first);
+              std::string       why;
+              try
+                {
+                  why = problem.verify_checkpoint(set);
+                }
+              catch (const fem::CheckpointVersionError &e)
+                {
+                  throw dem::InputError(std::string("bvp --restart: ") + e.what());
+                }
+              if (why.empty() && !std::filesystem::is_regular_file(set + ".history.csv"))
+                why = set + ".history.csv is missing";
+              if (!why.empty())
+                {
+                  if (root)
+                    std::cerr << "bvp --restart: " << why
+                              << (k + 1 < sets.size() ? "; falling back to the previous checkpoint\n" : "\n");
+                  reasons += (reasons.empty() ? "" : "; ") + why;
+                  continue;
+                }
+              try
+                {
+                  problem.load_checkpoint(set);
+                }
+              catch (const std::runtime_error &e)
+                {
+                  throw dem::InputError(std::string("bvp --restart: ") + e.what());
+                }
+              std::ifstream is(set + ".history.csv");
+              std::string   line, kept;
+              std::getline(is, line); // header
+              kept = line + "\n";
+              // One row per converged step: keep as many as the checkpoint had done (the first
+              // column need not be monotonic under a load program that unloads).
+              for (unsigned int n = 0; n < problem.steps_done() && std::getline(is, line);)
+                if (!line.empty())
+                  kept += line + "\n", ++n;
+              history = kept;
+              // history.csv describes the restored state at once (a run that wrote past the
+              // checkpoint, then failed, must not leave its rows behind)
+              if (root)
+                io::write_file_atomically(dir + "/history.csv", history);
+              if (root)
+                std::cout << "bvp: restarting from the checkpoint at t = " << problem.time() << " ("
+                          << set << ", step " << problem.steps_done() << ")\n";
+              restored = true;
+              // The damaged newer set is no longer named; the next checkpoint overwrites it.
+              sets.resize(k + 1);
+            }
+          if (!restored)
+            throw dem::InputError("bvp --restart: no usable checkpoint in " + dir + ": " + reasons);
+        }
+      const auto write_checkpoint = [&]() {
+        const unsigned int n     = problem.steps_done();
+        const unsigned int ranks = dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD);
+        const std::string  set   = set_name(n);
+        problem.save_checkpoint(set); // collective; throws on every rank if any rank failed
+        // Every rank computes the same index (the set list is the same everywhere); rank 0 writes.
+        std::vector<std::pair<unsigned int, unsigned int>> named{{n, ranks}};
+        for (const auto &s : sets)
+          if (s.first != n)
+            {
+              named.push_back(s);
+              break;
+            }
+        std::string error;
+        if (root)
+          try
+            {
+              io::write_file_atomically(set + ".history.csv", history);
+              std::ostringstream os;
+              os << "meniscus checkpoint index 1\n";
+              for (std::size_t k = 0; k < named.size(); ++k)
+                os << (k == 0 ? "latest " : "previous ") << named[k].first << " " << named[k].second << "\n";
+              io::write_file_atomically(index_file, os.str());
+              // Only now, with the index naming the two newest sets, may older ones go.
+              for (const auto &s : sets)
+                if (std::find(named.begin(), named.end(), s) == named.end())
+                  {
+                    std::error_code ec;
+                    for (unsigned int r = 0; r < s.second; ++r)
+                      std::filesystem::remove(set_name(s.first) + "." + std::to_string(r) + ".checkpoint", ec);
+                    std::filesystem::remove(set_name(s.first) + ".history.csv", ec);
+                  }
+            }
+          catch (const std::exception &e)
+            {
+              error = e.what();
+            }
+        if (dealii::Utilities::MPI::max(error.empty() ? 0 : 1, MPI_COMM_WORLD))
+          throw std::runtime_error("checkpoint " + set + " could not be completed" +
+                                   (error.empty() ? "" : ": " + error) + "; the previous checkpoint is intact");
+        sets = named;
+      };
+
+      // Wall time of every converged load step (from the end of the previous one, so cut-backs
+      // count where they happen) and per Newton iteration of that step.
+      std::vector<double> step_wall, iteration_wall;
+      auto last_step_end = std::chrono::steady_clock::now();
+      {
+        const auto history_on_step = problem.on_step;
+        problem.on_step = [&, history_on_step](double t) {
+          history_on_step(t);
+          const auto now = std::chrono::steady_clock::now();
+          const double s = std::chrono::duration<double>(now - last_step_end).count();
+          last_step_end = now;
+          step_wall.push_back(s);
+          iteration_wall.push_back(s / std::max<std::size_t>(1, problem.residual_history().back().size()));
+        };
+      }
+      // Load balancing between load steps, before the checkpoint so that a checkpoint records the
+      // partition the next step runs on. Measured imbalance (largest over mean of the ranks' DEM
+      // wall time in the step) is recorded for every step, before any repartition of that step.
+      const unsigned int  balance_interval  = prm.get_integer("load balancing interval");
+      const double        balance_threshold = prm.get_double("load balancing threshold");
+      std::vector<double> measured_imbalance;
+      const auto user_on_step = problem.on_step;
+      problem.on_step = [&, user_on_step](double t) {
+        user_on_step(t);
+        measured_imbalance.push_back(problem.imbalance());
+        if (balance_interval > 0 && problem.steps_done() % balance_interval == 0)
+          problem.balance_load(balance_threshold);
+        if (interval > 0 && problem.steps_done() % interval == 0)
+          write_checkpoint();
+      };
+      bool stalled = false;
+      problem.checkpoint_hook = [&](double t) {
+        stalled = true;
+        if (root)
+          std::cout << "bvp: no equilibrium beyond t = " << t << "; the last converged state is the limit state\n";
+      };
+
+      if (const double budget = prm.get_double("maximum wall time"); budget > 0)
+        problem.stop_requested = [budget, t0]() {
+          // rank 0's clock decides, so that every rank stops after the same step
+          double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          elapsed = dealii::Utilities::MPI::broadcast(MPI_COMM_WORLD, elapsed, 0);
+          return elapsed > budget;
+        };
+      last_step_end     = std::chrono::steady_clock::now();
+      const auto result = problem.run();
+      if (root)
+        problem.timer().print_summary();
+
+      io::Json r;
+      r.set("problem", problem_prm.type);
+      r.set("dimension", dim);
+      r.set("material", material.name);
+      r.set("cells", static_cast<long>(problem.triangulation().n_global_active_cells()));
+      r.set("dofs", static_cast<long>(problem.n_dofs()));
+      r.set("mpi_ranks", static_cast<long>(dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD)));
+      r.set("completed", result.completed);
+      r.set("stopped_at_minimum_step", stalled);
+      r.set("stop_reason", result.stop_reason);
+      r.set("final_pseudo_time", result.final_time);
+      r.set("steps", static_cast<long>(result.steps));
+      r.set("cutbacks", static_cast<long>(result.cutbacks));
+      r.set("newton_iterations", static_cast<long>(result.newton_iterations));
+      r.set("sign_convention", "history.csv: compression positive (soil mechanics); VTU stress: tension positive");
+      if (problem_prm.type == "footing")
+        {
+          r.set("peak_footing_pressure_Pa", peak);
+          if (material.name == "drucker-prager" && material.dp.friction_angle == 0 && material.dp.cohesion > 0)
+            r.set("peak_pressure_over_prandtl", peak / ((2 + M_PI) * material.dp.cohesion));
+        }
+      else if (problem_prm.type == "vertical-cut")
+        {
+          const double gamma = material.density * problem_prm.gravity * result.final_time;
+          r.set("last_converged_gravity_factor", result.final_time);
+          r.set("critical_unit_weight_N_per_m3", gamma);
+          if (material.name == "drucker-prager" && material.dp.cohesion > 0)
+            r.set("stability_number_gamma_H_over_c", gamma * cut.height / material.dp.cohesion);
+        }
+      else
+        r.set("peak_deviator_stress_Pa", peak);
+      if (material.name == "dem")
+        {
+          // Cost figures of the DEM cells, gathered over all ranks.
+          const auto &st = coupling::dem_update_stats();
+          const auto walls = dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.wall_s);
+          const auto steps = dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.steps);
+          std::vector<double> w, n;
+          for (const auto &v : walls)
+            w.insert(w.end(), v.begin(), v.end());
+          for (const auto &v : steps)
+            n.insert(n.end(), v.begin(), v.end());
+          const long reused = dealii::Utilities::MPI::sum(static_cast<long>(st.reused), MPI_COMM_WORLD);
+          const long tangent_answers = dealii::Utilities::MPI::sum(static_cast<long>(st.tangent_answers), MPI_COMM_WORLD);
+          double dem_total = 0;
+          for (double x : w)
+            dem_total += x;
+          const double dem_max_rank = dealii::Utilities::MPI::max(
+            std::accumulate(st.wall_s.begin(), st.wall_s.end(), 0.0), MPI_COMM_WORLD);
+          io::Json c;
+          if (root && !w.empty() && !step_wall.empty())
+            {
+              auto median = [](std::vector<double> v) {
+                std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+                return v[v.size() / 2];
+              };
+              const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+              c.set("cell_updates", static_cast<long>(w.size()));
+              c.set("material_point_updates", static_cast<long>(w.size()) + reused + tangent_answers);
+              c.set("updates_reused", static_cast<long>(reused));
+              c.set("updates_answered_from_tangent", static_cast<long>(tangent_answers));
+              c.set("exact_rechecks", static_cast<long>(result.exact_rechecks));
+              c.set("failed_rechecks", static_cast<long>(result.failed_rechecks));
+              c.set("reuse_unchanged_increment", material.dem_cells->settings->reuse_unchanged_increment);
+              c.set("tangent_answer_tolerance", material.dem_cells->settings->tangent_answer_tolerance);
+              c.set("wall_s_per_load_step_median", median(step_wall));
+              c.set("wall_s_per_load_step_max", *std::max_element(step_wall.begin(), step_wall.end()));
+              c.set("wall_s_per_newton_iteration_median", median(iteration_wall));
+              c.set("wall_s_per_newton_iteration_max", *std::max_element(iteration_wall.begin(), iteration_wall.end()));
+              c.set("cell_update_wall_s_median", median(w));
+              c.set("cell_update_wall_s_max", *std::max_element(w.begin(), w.end()));
+              c.set("dem_steps_per_update_median", median(n));
+              c.set("dem_steps_per_update_max", *std::max_element(n.begin(), n.end()));
+              c.set("dem_wall_s_sum_over_ranks", dem_total);
+              c.set("dem_wall_s_busiest_rank", dem_max_rank);
+              c.set("share_of_wall_time_in_dem_busiest_rank", dem_max_rank / run_s);
+              c.set("wall_s_per_load_step", run_s / std::max(1u, result.steps));
+              c.set("wall_s_per_newton_iteration", run_s / std::max(1u, result.newton_iterations));
+              c.set("newton_iterations_per_step", double(result.newton_iterations) / std::max(1u, result.steps));
+            }
+          r.set("dem_costs", c);
+        }
+      {
+        // Load balancing: every repartition with the imbalance of the measured costs before and
+        // after it, and the measured imbalance of every step (before that step's repartition).
+        io::Json lb;
+        lb.set("interval", static_cast<long>(balance_interval));
+        lb.set("threshold", balance_threshold);
+        lb.set("repartitions", static_cast<long>(problem.balance_log().size()));
+        std::ostringstream events, per_step;
+        for (const auto &e : problem.balance_log())
+          events << (events.tellp() > 0 ? "; " : "") << "t=" << e.time << ": " << e.imbalance_before << " -> "
+                 << e.imbalance_after;
+        for (const double x : measured_imbalance)
+          per_step << (per_step.tellp() > 0 ? " " : "") << x;
+        lb.set("events", events.str());
+        lb.set("measured_imbalance_per_step", per_step.str());
+        r.set("load_balancing", lb);
+      }
+      io::Json timing;
+      for (const auto &[section, seconds] : problem.timer().get_summary_data(dealii::TimerOutput::total_wall_time))
+        timing.set(section + " [s]", seconds);
+      r.set("timing", timing);
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (root)
+        {
+          write_summary(dir, "bvp", prm, wall, r);
+          std::cout << "bvp: " << bvp.name << ", " << result.steps << " steps, " << result.cutbacks << " cut-backs, "
+                    << result.newton_iterations << " Newton iterations, " << wall << " s; " << result.stop_reason
+                    << "\nresults in " << dir << "/ (history.csv, summary.json"
+                    << (output.directory.empty() ? "" : ", " + output.base_name + ".pvd") << ")\n";
+        }
+      // Stopping at the limit load is an answer, not a failure: exit 0 either way.
+      return 0;
     }
-  // Stopping at the limit load is an answer, not a failure: exit 0 either way.
-  return 0;
+  catch (...)
+    {
+      const auto error = std::current_exception();
+      problem_owner.reset();
+      std::rethrow_exception(error);
+    }
 }
 
 int run(ParameterHandler &prm, const RunContext &context)

@@ -22,8 +22,12 @@ void declare_dem_cells(ParameterHandler &prm)
           "Size of the packing library; each Gauss point takes packing hash(x) mod this, with "
           "seeds 'seed', 'seed'+1, ... of the Packing subsection.");
   declare(prm, "water content", "0", Anything(),
-          "Water content w = m_w/m_s [-] as a function of x, y (and z) [m], e.g. 0.01 or "
-          "0.01*(y > 0.05). 0 keeps the cell dry (no capillary code runs).");
+          "Water content w = m_w/m_s [-] as a function of x, y (and z) [m] and of the pseudo-time "
+          "t [-] of the load program, e.g. 0.01, 0.01*(y > 0.05), or 0.01 + 0.02*min(max(t-1, 0), 1) "
+          "(wetting from 1 % to 3 % over t in [1, 2]: hold the loads there with the Problem's "
+          "'load program'). The cells are wetted at w(x, 0) when they are created; a change "
+          "of w in a load step rescales the water of every bridge at the current structure, then "
+          "the step's deformation is applied. 0 keeps the cell dry (no capillary code runs).");
   declare(prm, "inertial number", "1e-3", Double(1e-8, 1.0),
           "Inertial number of the imposed cell deformation [-]: sets the strain per DEM step.");
   declare(prm, "maximum strain per step", "1e-5", Double(1e-12, 1e-2),
@@ -99,20 +103,18 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   program.progress = false;
   const dem::Stage prepare = parse_packing(prm);
   prm.leave_subsection();
-  {
-    // Validate the expression now: a typo must be refused before any cell is prepared.
-    dealii::FunctionParser<3> f(1);
-    try
-      {
-        f.initialize("x,y,z", cells->water_expression, {});
-        (void)f.value(dealii::Point<3>());
-      }
-    catch (...)
-      {
-        throw dem::InputError("subsection 'DEM cells': water content = '" + cells->water_expression +
-                              "' is not a function of x, y, z that can be evaluated");
-      }
-  }
+  // Validate the expression now: a typo must be refused before any cell is prepared.
+  cells->water = std::make_shared<dealii::FunctionParser<3>>(1);
+  try
+    {
+      cells->water->initialize("x,y,z,t", cells->water_expression, {}, true);
+      (void)cells->water_content(dealii::Point<3>(), 0.0);
+    }
+  catch (...)
+    {
+      throw dem::InputError("subsection 'DEM cells': water content = '" + cells->water_expression +
+                            "' is not a function of x, y, z, t that can be evaluated");
+    }
   cells->preparation_pressure = prepare.prepare.target_pressure;
   for (int k = 0; k < n_packings; ++k)
     {
@@ -139,13 +141,31 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   return cells;
 }
 
+double DemCells::water_content(const dealii::Point<3> &x, double t) const
+{
+  water->set_time(t);
+  return water->value(x);
+}
+
+bool DemCells::water_depends_on_time() const
+{
+  // muParser has no dependency query: compare the values at a few times and places.
+  const dealii::Point<3> places[] = {{0, 0, 0}, {0.3, 0.7, 0.1}, {1.3, -0.4, 2.1}};
+  for (const auto &x : places)
+    for (const double t : {0.37, 1.0, 1.73, 2.9, 7.1})
+      if (water_content(x, t) != water_content(x, 0.0))
+        return true;
+  for (const double t : check_times)
+    if (water_content(places[0], t) != water_content(places[0], 0.0))
+      return true;
+  return false;
+}
+
 template <int dim>
 std::function<std::unique_ptr<fem::MaterialPoint>(const dealii::Point<dim> &)>
 dem_material_factory(std::shared_ptr<DemCells> cells)
 {
-  auto water = std::make_shared<dealii::FunctionParser<3>>(1);
-  water->initialize("x,y,z", cells->water_expression, {});
-  return [cells, water](const dealii::Point<dim> &x) -> std::unique_ptr<fem::MaterialPoint> {
+  return [cells](const dealii::Point<dim> &x) -> std::unique_ptr<fem::MaterialPoint> {
     dealii::Point<3> x3;
     for (unsigned int d = 0; d < dim; ++d)
       x3[d] = x[d];
@@ -157,12 +177,19 @@ dem_material_factory(std::shared_ptr<DemCells> cells)
         key *= 1099511628211ull;
       }
     const std::size_t index = key % cells->library.size();
-    const double w = water->value(x3);
-    if (!(w >= 0.0 && w <= 1.0))
-      throw dem::InputError("subsection 'DEM cells': water content evaluates to " + std::to_string(w) +
-                            " at a Gauss point; allowed: 0 <= w <= 1");
+    std::vector<double> times = cells->check_times;
+    times.push_back(0.0);
+    for (const double t : times)
+      if (const double v = cells->water_content(x3, t); !(v >= 0.0 && v <= 1.0))
+        throw dem::InputError("subsection 'DEM cells': water content = '" + cells->water_expression +
+                              "' evaluates to " + std::to_string(v) + " at a Gauss point at t = " +
+                              std::to_string(t) + "; allowed: 0 <= w <= 1");
+    const double w = cells->water_content(x3, 0.0);
+    std::function<double(double)> water_at;
+    if (cells->water_depends_on_time())
+      water_at = [cells, x3](double t) { return cells->water_content(x3, t); };
     if (w == 0.0)
-      return std::make_unique<coupling::DemMaterialPoint>(cells->settings, cells->library[index]);
+      return std::make_unique<coupling::DemMaterialPoint>(cells->settings, cells->library[index], water_at);
     // Cells are created serially on each rank, so a plain cache is enough.
     auto it = cells->wetted.find({index, w});
     if (it == cells->wetted.end())
@@ -179,7 +206,7 @@ dem_material_factory(std::shared_ptr<DemCells> cells)
         c.compute_stiffness = false;
         it = cells->wetted.emplace(std::make_pair(index, w), std::move(c)).first;
       }
-    return std::make_unique<coupling::DemMaterialPoint>(cells->settings, it->second);
+    return std::make_unique<coupling::DemMaterialPoint>(cells->settings, it->second, water_at);
   };
 }
 

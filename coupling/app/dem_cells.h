@@ -3,6 +3,7 @@
 // settings. Turned into a material factory for the finite-element problem.
 #pragma once
 
+#include <deal.II/base/function_parser.h>
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/point.h>
 
@@ -21,10 +22,18 @@ struct DemCells
 {
   std::vector<dem::PeriodicCell> library;     ///< prepared packings (dry)
   std::shared_ptr<coupling::DemPointSettings> settings;
-  std::string water_expression = "0";         ///< w(x, y, z) [-]
+  std::string water_expression = "0";         ///< w(x, y, z, t) [-]
+  /// Pseudo-times at which the factory checks 0 <= w <= 1 at each new point (the bvp command
+  /// sets them over its load program); empty: t = 0 only.
+  std::vector<double> check_times;
+  /// True if the water-content expression names the pseudo-time t (wetting or drying stages).
+  bool water_depends_on_time() const;
+  /// w(x, t) [-].
+  double water_content(const dealii::Point<3> &x, double t) const;
   double      preparation_pressure = 0.0;     ///< [Pa], compression positive
   dem::Stage  wet_stage;                      ///< how a cell is wetted at creation
   std::map<std::pair<std::size_t, double>, dem::PeriodicCell> wetted; ///< cache
+  std::shared_ptr<dealii::FunctionParser<3>> water; ///< the parsed expression (serial use per rank)
 };
 
 void declare_dem_cells(dealii::ParameterHandler &prm);
@@ -33,8 +42,9 @@ void declare_dem_cells(dealii::ParameterHandler &prm);
 std::shared_ptr<DemCells> parse_dem_cells(dealii::ParameterHandler &prm);
 
 /// The material factory: the packing is chosen from the Gauss point's position (a hash, so
-/// independent of the rank and of the order of creation), wetted at w(x) by the paper's global
-/// rule and relaxed at the preparation pressure, then copied into the point.
+/// independent of the rank and of the order of creation), wetted at w(x, 0) by the paper's global
+/// rule and relaxed at the preparation pressure, then copied into the point. If w depends on t,
+/// the point follows w(x, t) along the load program (DemMaterialPoint::set_time).
 template <int dim>
 std::function<std::unique_ptr<fem::MaterialPoint>(const dealii::Point<dim> &)>
 dem_material_factory(std::shared_ptr<DemCells> cells);

@@ -98,6 +98,12 @@ printf '$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\nnot numbers\n' > "$work
 mkdir -p "$work/mesh_out" && echo '{"earlier": true}' > "$work/mesh_out/summary.json"
 expect 2 "mesh file = '$work/bad.msh' is not a Gmsh mesh this reader accepts" -- "$meniscus" bvp "$(p badmesh.prm "set output directory = $work/mesh_out\nsubsection Problem\n  set mesh file = $work/bad.msh\nend\n")"
 grep -q earlier "$work/mesh_out/summary.json" || { echo "FAIL: earlier summary.json overwritten by a refused mesh"; fails=$((fails+1)); }
+# The load program (bvp): each refusal names the parameter, the value and what is allowed.
+expect 2 "load program = '0:0, 1:1, 1:2': pseudo-times must increase strictly" -- "$meniscus" bvp "$(p lp1.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:0, 1:1, 1:2\nend\n")"
+expect 2 "load program = '0:0, 1:3': load time 3 is outside the problem's program \\[0, 2\\]" -- "$meniscus" bvp "$(p lp2.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:0, 1:3\nend\n")"
+expect 2 "'1-2' is not a pair t:s of two numbers" -- "$meniscus" bvp "$(p lp3.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:0, 1-2\nend\n")"
+expect 2 "must start at 0:0" -- "$meniscus" bvp "$(p lp4.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:1, 1:2\nend\n")"
+expect 2 "water content = '0.01 - 0.02\\*t' evaluates to -[0-9.e-]+ at a Gauss point at t = [0-9.]+; allowed: 0 <= w <= 1" -- "$meniscus" bvp "$(p lp5.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:0, 1:1\nend\nsubsection Material\n  set material = dem\nend\nsubsection DEM cells\n  set water content = 0.01 - 0.02*t\n  subsection Packing\n    set number of grains = 30\n  end\nend\n")"
 
 echo "$fails failure(s)"
 [ "$fails" = 0 ]

@@ -159,3 +159,35 @@ TEST(DemMaterialPoint, TangentAnswersAreNeverCommitted)
   mp.update(H);
   EXPECT_FALSE(mp.approximate());
 }
+
+TEST(DemMaterialPoint, WaterProgramWetsTheTrialAndNeverTheCommittedCell)
+{
+  // w(t) = 0 up to t = 1, then 1 %: at t = 1 the committed (dry) state still answers a zero
+  // increment; at t = 2 a zero increment must run the cell, wetted first at the committed
+  // structure (the same numbers as doing it by hand), and only commit() makes the water stay.
+  const auto w_of_t = [](double t) { return t > 1.0 ? 0.01 : 0.0; };
+  DemMaterialPoint mp(settings(), dem::testing::loaded_packing(), w_of_t);
+  const auto runs0 = dem_update_stats().wall_s.size();
+  mp.set_time(1.0);
+  mp.update(fem::Tensor<2, 3>());
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs0); // no change of water: reused
+  mp.set_time(2.0);
+  const auto wet = mp.update(fem::Tensor<2, 3>());
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + 1);
+  EXPECT_EQ(mp.committed_cell().water.content, 0.0);
+  dem::PeriodicCell by_hand = dem::testing::loaded_packing();
+  by_hand.set_water_content(0.01);
+  const auto expected = dem::apply_increment(by_hand, dem::Mat3::Zero(), settings()->homogenization);
+  EXPECT_EQ((coupling::to_eigen(fem::Tensor<2, 3>(wet.stress)) - expected.stress).norm(), 0.0);
+  EXPECT_GT(by_hand.n_bridges(), 0u);
+  mp.rollback();
+  EXPECT_EQ(mp.committed_cell().water.content, 0.0);
+  mp.update(fem::Tensor<2, 3>());
+  mp.commit();
+  EXPECT_EQ(mp.committed_cell().water.content, 0.01);
+  EXPECT_EQ(mp.committed_cell().n_bridges(), by_hand.n_bridges());
+  // the wetted state is now committed: a zero increment at the same time is reused again
+  const auto runs1 = dem_update_stats().wall_s.size();
+  mp.update(fem::Tensor<2, 3>());
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs1);
+}

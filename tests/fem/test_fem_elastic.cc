@@ -5,6 +5,7 @@
 #include <deal.II/grid/grid_tools.h>
 
 #include <filesystem>
+#include <map>
 #include <fstream>
 
 #include <cmath>
@@ -194,5 +195,38 @@ TEST(MeshFile, GmshMeshWithBoundaryTagsGivesTheGeneratedAnswer)
   EXPECT_GT(rows[0][2], 1e5); // axial stress above the confinement: the platen moved
   for (std::size_t c = 0; c < rows[0].size(); ++c)
     EXPECT_NEAR(rows[0][c], rows[1][c], 1e-9 * std::abs(rows[0][2])) << "column " << c;
+}
+
+/// A load program that loads and then unloads: the problem's loads are evaluated at the load
+/// time s(t), so an elastic biaxial pushed to s = 2 and brought back to s = 1 must be in the
+/// confined state again. Closed forms (plane strain, smooth platens, lateral pressure p,
+/// Lame lambda, mu): at s = 1 the platen has not moved, eps_yy = 0, so sigma_yy =
+/// nu / (1 - nu) sigma_xx (uniaxial strain); at s = 2, eps_yy = -e and
+/// eps_xx = (-p - lambda eps_yy) / (lambda + 2 mu), sigma_yy = lambda (eps_xx + eps_yy) + 2 mu eps_yy.
+TEST(LoadProgram, AnElasticBiaxialUnloadedToTheConfinedStateIsThere)
+{
+  CompressionTestParameters p;
+  p.cells_across = 2, p.cells_high = 4, p.refinements = 0, p.final_axial_strain = 0.01;
+  p.confining_pressure = 1e5;
+  const auto material = [](const Point<2> &) { return std::make_unique<LinearElasticMaterial>(E, nu); };
+  auto bvp = compression_test<2>(p, material);
+  bvp.end_time  = 3.0;
+  bvp.load_time = [](double t) { return t <= 2.0 ? t : 4.0 - t; }; // up to 2, back to 1
+  LoadStepping s;
+  s.initial_step = s.maximum_step = 0.5;
+  QuasiStaticProblem<2> problem(MPI_COMM_WORLD, bvp, 1, tight_newton(), s, {}, quiet());
+  std::map<double, std::vector<double>> rows; // by pseudo-time
+  problem.on_step = [&](double t) { rows[t] = compression_history_row(problem, p, problem.load_time(t)); };
+  ASSERT_TRUE(problem.run().completed);
+  ASSERT_EQ(rows.count(1.0) + rows.count(2.0) + rows.count(3.0), 3u);
+  const double lambda = E * nu / ((1 + nu) * (1 - 2 * nu)), mu = E / (2 * (1 + nu)), pc = p.confining_pressure;
+  const double confined = nu / (1 - nu) * pc; // compression positive
+  const double e = p.final_axial_strain, exx = (-pc + lambda * e) / (lambda + 2 * mu);
+  const double loaded = -(lambda * (exx - e) - 2 * mu * e);
+  EXPECT_NEAR(rows[2.0][2], loaded, 1e-8 * loaded);
+  EXPECT_NEAR(rows[3.0][2], confined, 1e-8 * loaded);
+  EXPECT_NEAR(rows[3.0][1], 0.0, 1e-15); // the prescribed axial strain is back at 0
+  for (std::size_t c = 1; c < rows[1.0].size(); ++c) // elastic: the same state as on the way up
+    EXPECT_NEAR(rows[3.0][c], rows[1.0][c], 1e-8 * loaded) << "column " << c;
 }
 } // namespace

@@ -111,12 +111,15 @@ HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const Hom
   const double per_step = std::min(rate * cell.dt, s.max_strain_per_step);
   const double big    = H.cwiseAbs().maxCoeff();
   const auto   n      = std::max<std::int64_t>(s.min_steps, static_cast<std::int64_t>(std::ceil(big / per_step)));
+  const double own_damping = cell.local_damping;
+  cell.local_damping = 0.0;
   cell.L = H / (n * cell.dt);
   cell.run(n);
   cell.L.setZero();
   r.steps = n;
   if (s.relax.max_steps > 0)
     {
+      cell.local_damping = s.relax_local_damping;
       Mat3 previous = cell.stress();
       r.relaxed = false;
       for (std::int64_t done = 0; done < s.relax.max_steps; done += s.relax.window)
@@ -136,6 +139,7 @@ HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const Hom
         }
       r.steps += r.relax_steps;
     }
+  cell.local_damping = own_damping;
   r.stress = 0.5 * (cell.stress() + cell.stress().transpose());
   const double coordination = 2.0 * cell.n_contacts() / cell.grains.size();
   if (!std::isfinite(r.stress.norm()))

@@ -23,6 +23,10 @@ struct HomogenizationSettings
   std::int64_t min_steps = 20;
   /// Relaxation after the increment (window, tolerances, max steps). max_steps = 0: none.
   RelaxCriterion relax{0.02, 1e-2, 1.0, 100, 2000};
+  /// Cundall non-viscous damping alpha [-] during the relaxation only. The increment itself
+  /// always runs without it, whatever the cell's own local_damping (left over from a
+  /// preparation): local damping is a device to reach equilibrium, not a law of the material.
+  double relax_local_damping = 0.0;
   /// Below this many contacts per grain the network is considered lost and the fallback
   /// tangent is used [-].
   double min_coordination = 1.0;

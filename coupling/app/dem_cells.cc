@@ -40,6 +40,10 @@ void declare_dem_cells(ParameterHandler &prm)
   declare(prm, "relax window", "100", Integer(1), "DEM steps between two relaxation checks.");
   declare(prm, "maximum relax steps", "2000", Integer(0),
           "Relaxation gives up after this many DEM steps (0: no relaxation).");
+  declare(prm, "relax local damping", "0.2", Double(0.0, 0.99),
+          "Cundall non-viscous damping alpha during the relaxation after each increment [-]; the "
+          "increment itself always runs undamped (the Packing subsection's 'local damping' "
+          "applies to the preparation only).");
   declare(prm, "tangent", "scaled-network", Selection("network|scaled-network|perturbation"),
           "network: contact-network stiffness (springs, bridges' df/dgap, sliding contacts "
           "without tangential stiffness), the affine unrelaxed response; scaled-network: the "
@@ -87,6 +91,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   h.relax.stress_tolerance = prm.get_double("relax stress tolerance");
   h.relax.window           = prm.get_integer("relax window");
   h.relax.max_steps        = prm.get_integer("maximum relax steps");
+  h.relax_local_damping    = prm.get_double("relax local damping");
   h.min_coordination       = prm.get_double("minimum coordination");
   h.fallback_modulus       = prm.get_double("fallback modulus");
   settings->reuse_unchanged_increment = prm.get_bool("reuse unchanged increment");

@@ -31,3 +31,6 @@ add_test(NAME coupled_balance_ranks
                  ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
 # about 2 minutes on 2 cores: long
 set_tests_properties(coupled_balance_ranks PROPERTIES LABELS "mpi;long")
+# A coupled problem in the cells' elastic range against the FEM with their measured tangent.
+meniscus_add_gtest(coupled_elastic_range LABELS unit SOURCES test_coupled_elastic.cc LIBS coupling)
+deal_ii_setup_target(coupled_elastic_range)

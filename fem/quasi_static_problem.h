@@ -89,6 +89,9 @@ struct BoundaryValueProblem
   double                                                    end_time = 1.0; ///< pseudo-time [-]
   /// s(t), the load time at which the loads above are evaluated; empty: s = t.
   std::function<double(double t)>                           load_time;
+  /// Pseudo-times a load step must end on (the corners of a piecewise-linear load_time, where
+  /// loading turns into holding or unloading), increasing [-].
+  std::vector<double>                                       breakpoints;
 };
 
 /// Newton-Raphson. Convergence on the residual force of the free degrees of freedom:

@@ -701,7 +701,14 @@ RunResult QuasiStaticProblem<dim>::run()
   const double t_end       = problem_.end_time;
   while (time_ < t_end * (1 - 1e-12))
     {
-      const double t_new = std::min(time_ + dt, t_end);
+      double t_new = std::min(time_ + dt, t_end);
+      // A step never jumps over a corner of the load program: a reversal would be skipped.
+      for (const double b : problem_.breakpoints)
+        if (b > time_ + 1e-12 * std::max(1.0, std::abs(b)) && b < t_new)
+          {
+            t_new = b;
+            break;
+          }
       pcout_ << "step " << result.steps + 1 << ": t = " << t_new << " (dt = " << t_new - time_ << ")\n";
       if (solve_step(t_new))
         {

@@ -526,6 +526,26 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
           dc.value = [=](const dealii::Point<dim> &, double t) { return -strain * height * t / end; };
     }
 
+  if (material.name == "dem" && problem_prm.type == "footing")
+    {
+      // The cells are prepared at an isotropic pressure q, so the layer starts in that state,
+      // held by the supports and by a surcharge q on its surface: on the footing's faces too
+      // until the footing is pushed (s > 1), when its displacement takes over and its reaction
+      // starts from q B / 2. The layer is weightless: a geostatic (depth-dependent) initial
+      // state of the cells is not implemented, and gravity on a uniform state would not be in
+      // equilibrium.
+      if (material.density > 0.0)
+        throw dem::InputError("subsection 'Material': density = " + MaterialParameters::prm_value(material.density) +
+                              " kg/m^3 with material = dem and type = footing; allowed: 0 (a weightless layer "
+                              "under the surcharge of the cells' preparation pressure)");
+      const double q = material.dem_cells->preparation_pressure;
+      using Normal   = dealii::Tensor<1, dim>;
+      bvp.tractions.push_back({fem::boundary::top, [q](const dealii::Point<dim> &, const Normal &n, double) { return -q * n; }});
+      bvp.tractions.push_back({fem::boundary::footing, [q](const dealii::Point<dim> &, const Normal &n, double s) {
+                                 return s <= 1.0 ? Normal(-q * n) : Normal();
+                               }});
+    }
+
   // The load program: the problem's loads at s(t); the run covers the program's pseudo-time.
   const double own_end = bvp.end_time;
   const auto   program = parse_load_program(problem_prm.load_program, own_end);
@@ -533,6 +553,8 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
     {
       bvp.end_time  = program.back().first;
       bvp.load_time = [program](double t) { return interpolate_load_time(program, t); };
+      for (const auto &point : program)
+        bvp.breakpoints.push_back(point.first);
     }
   if (material.name == "dem")
     {
@@ -765,7 +787,12 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       problem.checkpoint_hook = [&](double t) {
         stalled = true;
         if (root)
-          std::cout << "bvp: no equilibrium beyond t = " << t << "; the last converged state is the limit state\n";
+          std::cout << "bvp: no equilibrium beyond t = " << t
+                    << "; the last converged state is the limit state if the load had levelled off"
+                    << (material.name == "dem" ? ", else Newton met the noise floor of the DEM answers (see the "
+                                                 "residuals; a looser tolerance or larger cells)"
+                                               : "")
+                    << "\n";
       };
 
       if (const double budget = prm.get_double("maximum wall time"); budget > 0)

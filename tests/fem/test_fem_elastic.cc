@@ -211,14 +211,15 @@ TEST(LoadProgram, AnElasticBiaxialUnloadedToTheConfinedStateIsThere)
   const auto material = [](const Point<2> &) { return std::make_unique<LinearElasticMaterial>(E, nu); };
   auto bvp = compression_test<2>(p, material);
   bvp.end_time  = 3.0;
-  bvp.load_time = [](double t) { return t <= 2.0 ? t : 4.0 - t; }; // up to 2, back to 1
+  bvp.load_time   = [](double t) { return t <= 2.0 ? t : 4.0 - t; }; // up to 2, back to 1
+  bvp.breakpoints = {2.0};
   LoadStepping s;
-  s.initial_step = s.maximum_step = 0.5;
+  s.initial_step = s.maximum_step = 0.75; // 0.75, 1.5, then 2 (the corner), 2.75, 3
   QuasiStaticProblem<2> problem(MPI_COMM_WORLD, bvp, 1, tight_newton(), s, {}, quiet());
   std::map<double, std::vector<double>> rows; // by pseudo-time
   problem.on_step = [&](double t) { rows[t] = compression_history_row(problem, p, problem.load_time(t)); };
   ASSERT_TRUE(problem.run().completed);
-  ASSERT_EQ(rows.count(1.0) + rows.count(2.0) + rows.count(3.0), 3u);
+  ASSERT_EQ(rows.count(2.0) + rows.count(3.0), 2u); // the step landed on the corner t = 2
   const double lambda = E * nu / ((1 + nu) * (1 - 2 * nu)), mu = E / (2 * (1 + nu)), pc = p.confining_pressure;
   const double confined = nu / (1 - nu) * pc; // compression positive
   const double e = p.final_axial_strain, exx = (-pc + lambda * e) / (lambda + 2 * mu);
@@ -226,7 +227,9 @@ TEST(LoadProgram, AnElasticBiaxialUnloadedToTheConfinedStateIsThere)
   EXPECT_NEAR(rows[2.0][2], loaded, 1e-8 * loaded);
   EXPECT_NEAR(rows[3.0][2], confined, 1e-8 * loaded);
   EXPECT_NEAR(rows[3.0][1], 0.0, 1e-15); // the prescribed axial strain is back at 0
-  for (std::size_t c = 1; c < rows[1.0].size(); ++c) // elastic: the same state as on the way up
-    EXPECT_NEAR(rows[3.0][c], rows[1.0][c], 1e-8 * loaded) << "column " << c;
+  // elastic: at t = 2.75 (s = 1.25) the state of s = 1.25 on the way up, by linear interpolation
+  // between the confined (s = 1) and loaded (s = 2) states
+  ASSERT_EQ(rows.count(2.75), 1u);
+  EXPECT_NEAR(rows[2.75][2], confined + 0.25 * (loaded - confined), 1e-8 * loaded);
 }
 } // namespace

@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# A strip footing on a weightless layer of DEM cells (issue 6, examples: footing on dry and wet
+# sand). The cells are prepared at q = 300 Pa and the layer is held there by a surcharge q on
+# its surface, the footing's faces included until the footing is pushed. What must hold:
+#  - the initial state is in equilibrium: over t in [0, 1] (nothing pushed) the footing carries
+#    no reaction beyond noise (|p| < 1 % of q);
+#  - pushing the footing raises its pressure above the surcharge q, monotonically here;
+#  - a footing on DEM cells with a density > 0 (gravity on a uniform state) is refused.
+# Usage: coupled_footing.sh meniscus
+set -eu
+meniscus="$1"
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+cat > "$work/case.prm" <<PRM
+set output directory = $work/out
+subsection Problem
+  set type                  = footing
+  set finite element degree = 1
+  set quadrature points     = 2
+end
+subsection Footing
+  set footing width       = 0.1
+  set domain half width   = 0.15
+  set depth               = 0.1
+  set cells under footing = 1
+  set grading             = 2
+  set final settlement    = 0.002
+end
+subsection Material
+  set material = dem
+  set density  = 0
+end
+subsection DEM cells
+  set inertial number = 5e-3
+  set maximum relax steps = 500
+  subsection Material
+    set normal stiffness = 1000
+    set friction coefficient = 0.4
+  end
+  subsection Packing
+    set number of grains = 80
+    set minimum diameter = 0.0008
+    set maximum diameter = 0.0025
+    set target pressure = 300
+  end
+end
+subsection Newton
+  set relative tolerance = 2e-2
+  set absolute tolerance = 1e-6
+  set maximum iterations = 12
+end
+subsection Load stepping
+  set initial step = 0.5
+  set maximum step = 0.5
+  set minimum step = 0.05
+end
+subsection Output
+  set vtu interval = 0
+  set verbose      = false
+end
+PRM
+"$meniscus" bvp "$work/case.prm" > "$work/log" 2>&1 || { cat "$work/log"; exit 1; }
+grep -q "reached the end of the load program" "$work/log" || { echo "FAIL: did not complete"; cat "$work/log"; exit 1; }
+/usr/bin/env python3 - "$work/out/history.csv" <<'PY'
+import csv, sys
+rows = list(csv.reader(open(sys.argv[1])))
+data = [dict(zip([h.split(" ")[0] for h in rows[0]], map(float, r))) for r in rows[1:]]
+q = 300.0
+before = [r for r in data if r["pseudo_time"] <= 1.0]
+after = [r for r in data if r["pseudo_time"] > 1.0]
+print("footing pressure [Pa]:", [(r["pseudo_time"], round(r["footing_pressure"], 2)) for r in data])
+assert before and after
+assert all(abs(r["footing_pressure"]) < 0.01 * q for r in before), "reaction before the push: not in equilibrium"
+assert after[0]["footing_pressure"] > q, "the pushed footing carries less than the surcharge"
+assert all(b["footing_pressure"] > a["footing_pressure"] for a, b in zip(after, after[1:])), "not monotonic"
+print("ok")
+PY
+sed -i "s|set density  = 0|set density  = 1600|" "$work/case.prm"
+rc=0; out=$("$meniscus" bvp "$work/case.prm" 2>&1) || rc=$?
+[ "$rc" = 2 ] && grep -q "density = 1600 kg/m^3 with material = dem and type = footing; allowed: 0" <<<"$out" \
+  || { echo "FAIL: density > 0 not refused as bad input (exit $rc)"; echo "$out"; exit 1; }
+echo "ok: density > 0 refused"

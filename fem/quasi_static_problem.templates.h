@@ -702,9 +702,11 @@ RunResult QuasiStaticProblem<dim>::run()
   while (time_ < t_end * (1 - 1e-12))
     {
       double t_new = std::min(time_ + dt, t_end);
-      // A step never jumps over a corner of the load program: a reversal would be skipped.
+      // A step never jumps over a corner of the load program (a reversal would be skipped), and
+      // one that ends within round-off of a corner ends on it: steps of 0.2 summed to
+      // 1.9999999999999998 would otherwise evaluate the program a hair before its corner at 2.
       for (const double b : problem_.breakpoints)
-        if (b > time_ + 1e-12 * std::max(1.0, std::abs(b)) && b < t_new)
+        if (b > time_ + 1e-12 * std::max(1.0, std::abs(b)) && b < t_new + 1e-9 * std::max(1.0, std::abs(b)))
           {
             t_new = b;
             break;
@@ -735,7 +737,9 @@ RunResult QuasiStaticProblem<dim>::run()
       else
         {
           ++result.cutbacks;
-          dt *= stepping_.cutback_factor;
+          // Cut back the step actually tried: one shortened to a corner of the load program
+          // would otherwise be tried again unchanged.
+          dt = std::min(dt, t_new - time_) * stepping_.cutback_factor;
           pcout_ << "  no convergence: cut back to dt = " << dt << '\n';
           if (dt < stepping_.minimum_step)
             {

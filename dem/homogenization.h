@@ -27,6 +27,9 @@ struct HomogenizationSettings
   /// always runs without it, whatever the cell's own local_damping (left over from a
   /// preparation): local damping is a device to reach equilibrium, not a law of the material.
   double relax_local_damping = 0.0;
+  /// The same damping during the increment itself [-]; 0 (the default) keeps loading free of
+  /// it. Not a material law: a robustness knob, for measuring what it costs in accuracy.
+  double increment_local_damping = 0.0;
   /// Below this many contacts per grain the network is considered lost and the fallback
   /// tangent is used [-].
   double min_coordination = 1.0;

@@ -44,6 +44,10 @@ void declare_dem_cells(ParameterHandler &prm)
           "Cundall non-viscous damping alpha during the relaxation after each increment [-]; the "
           "increment itself always runs undamped (the Packing subsection's 'local damping' "
           "applies to the preparation only).");
+  declare(prm, "increment local damping", "0", Double(0.0, 0.99),
+          "Cundall damping alpha during the increment itself [-]. 0 (default): loading runs "
+          "undamped. Not a material law (it is not a smooth function of the velocities, so it "
+          "makes the cell's answer rough at small strains); a robustness knob to measure.");
   declare(prm, "tangent", "scaled-network", Selection("network|scaled-network|perturbation"),
           "network: contact-network stiffness (springs, bridges' df/dgap, sliding contacts "
           "without tangential stiffness), the affine unrelaxed response; scaled-network: the "
@@ -92,6 +96,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   h.relax.window           = prm.get_integer("relax window");
   h.relax.max_steps        = prm.get_integer("maximum relax steps");
   h.relax_local_damping    = prm.get_double("relax local damping");
+  h.increment_local_damping = prm.get_double("increment local damping");
   h.min_coordination       = prm.get_double("minimum coordination");
   h.fallback_modulus       = prm.get_double("fallback modulus");
   settings->reuse_unchanged_increment = prm.get_bool("reuse unchanged increment");

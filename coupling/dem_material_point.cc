@@ -81,10 +81,9 @@ double DemMaterialPoint::target_water_content() const
   return w;
 }
 
-dem::PeriodicCell DemMaterialPoint::trial_start() const
+dem::PeriodicCell DemMaterialPoint::trial_start(double w) const
 {
   dem::PeriodicCell c = committed_;
-  const double      w = target_water_content();
   if (w != c.water.content)
     c.set_water_content(w);
   return c;
@@ -94,7 +93,8 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
 {
   const dem::Mat3 h = to_eigen(H);
   // A wetting or drying stage: the committed state is no longer the answer to a zero increment.
-  const bool water_changes = target_water_content() != committed_.water.content;
+  const double w_target      = target_water_content();
+  const bool   water_changes = w_target != committed_.water.content;
   const auto answer = [this]() -> fem::MaterialResponse {
     return {to_symmetric_tensor(trial_response_.stress), to_symmetric_tensor(trial_response_.tangent)};
   };
@@ -151,7 +151,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
     }
 
   const auto t0 = std::chrono::steady_clock::now();
-  trial_ = trial_start();
+  trial_ = trial_start(w_target);
   trial_response_ = dem::apply_increment(trial_, h, settings_->homogenization);
   if (settings_->tangent == TangentKind::perturbation && !trial_response_.fallback)
     {
@@ -164,7 +164,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
           const int i = dem::voigt_i[q], j = dem::voigt_j[q];
           e(i, j) += 0.5 * settings_->perturbation;
           e(j, i) += 0.5 * settings_->perturbation;
-          dem::PeriodicCell probe = trial_start();
+          dem::PeriodicCell probe = trial_start(w_target);
           const auto r = dem::apply_increment(probe, h + e, settings_->homogenization);
           const dem::Mat3 ds = r.stress - trial_response_.stress;
           for (int p = 0; p < 6; ++p)

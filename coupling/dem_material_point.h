@@ -80,9 +80,9 @@ private:
 
   /// Water content the trial state must have at time_ [-].
   double target_water_content() const;
-  /// The committed cell as the start of a trial: with the water content of time_ (the bridges
-  /// rescaled at the committed structure, as dem::PeriodicCell::set_water_content does).
-  dem::PeriodicCell trial_start() const;
+  /// The committed cell as the start of a trial, with water content w (the bridges rescaled at
+  /// the committed structure, as dem::PeriodicCell::set_water_content does).
+  dem::PeriodicCell trial_start(double w) const;
 
   std::shared_ptr<const DemPointSettings> settings_;
   std::function<double(double)> water_content_at_;

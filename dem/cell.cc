@@ -792,9 +792,7 @@ void PeriodicCell::set_water_content(double w)
     {
       for (auto &P : pairs_)
         P.state &= ~Pair::has_bridge;
-      const WaterRule rule = water.rule; // a setting, not state
-      water = WaterState{};
-      water.rule = rule;
+      water.make_dry();
       material.capillary = false;
       bridges_.clear();
     }

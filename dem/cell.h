@@ -111,6 +111,14 @@ struct WaterState
   std::int64_t formed = 0, ruptured = 0;
   WaterRule rule = WaterRule::free_water;
 
+  /// Back to no water at all; the rule is a setting, not state, and stays.
+  void make_dry()
+  {
+    const WaterRule kept = rule;
+    *this = WaterState{};
+    rule  = kept;
+  }
+
   /// Whether a new contact of radii sum rsum forms a bridge now.
   bool may_form(double rsum) const
   {

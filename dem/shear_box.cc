@@ -526,9 +526,7 @@ void ShearBox::set_water_content(double w)
   // Back to dry, then wet from scratch: the rule is defined on the contacts at wetting.
   for (auto &p : pairs_)
     p.state &= ~Pair::has_bridge;
-  const WaterRule rule = water.rule; // a setting, not state
-  water = WaterState{};
-  water.rule = rule;
+  water.make_dry();
   material.capillary = w > 0.0;
   if (w > 0.0)
     {
@@ -637,9 +635,7 @@ void ShearBox::load_sample(const std::string &path)
     }
   pairs_.clear();
   n_rebuilds_ = 0;
-  const WaterRule rule = water.rule; // a setting, not state
-  water = WaterState{};
-  water.rule = rule;
+  water.make_dry();
   material.capillary = false;
 }
 

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <memory>
 #include <algorithm>
 #include <filesystem>
@@ -530,19 +531,23 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
     {
       // The cells are prepared at an isotropic pressure q, so the layer starts in that state,
       // held by the supports and by a surcharge q on its surface: on the footing's faces too
-      // until the footing is pushed (s > 1), when its displacement takes over and its reaction
-      // starts from q B / 2. The layer is weightless: a geostatic (depth-dependent) initial
+      // until the footing's displacement condition takes over (the load time it becomes active
+      // after), when its reaction starts from q B / 2. The layer is weightless: a geostatic (depth-dependent) initial
       // state of the cells is not implemented, and gravity on a uniform state would not be in
       // equilibrium.
       if (material.density > 0.0)
         throw dem::InputError("subsection 'Material': density = " + MaterialParameters::prm_value(material.density) +
                               " kg/m^3 with material = dem and type = footing; allowed: 0 (a weightless layer "
                               "under the surcharge of the cells' preparation pressure)");
-      const double q = material.dem_cells->preparation_pressure;
-      using Normal   = dealii::Tensor<1, dim>;
+      const double q      = material.dem_cells->preparation_pressure;
+      double       pushed = std::numeric_limits<double>::infinity();
+      for (const auto &c : bvp.displacements)
+        if (c.boundary == fem::boundary::footing)
+          pushed = std::min(pushed, c.active_after);
+      using Normal = dealii::Tensor<1, dim>;
       bvp.tractions.push_back({fem::boundary::top, [q](const dealii::Point<dim> &, const Normal &n, double) { return -q * n; }});
-      bvp.tractions.push_back({fem::boundary::footing, [q](const dealii::Point<dim> &, const Normal &n, double s) {
-                                 return s <= 1.0 ? Normal(-q * n) : Normal();
+      bvp.tractions.push_back({fem::boundary::footing, [q, pushed](const dealii::Point<dim> &, const Normal &n, double s) {
+                                 return s > pushed ? Normal() : Normal(-q * n);
                                }});
     }
 
@@ -564,7 +569,7 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
         times.push_back(bvp.end_time * k / 200.0);
       for (const auto &p : program)
         times.push_back(p.first);
-      material.dem_cells->check_times = times;
+      material.dem_cells->set_check_times(std::move(times));
     }
 
   fem::OutputSettings output = solver.output;
@@ -581,7 +586,7 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       // With a load program the history also shows the pseudo-time t and the load time s (the
       // problem's own columns are those of its program at s), and, for DEM cells whose water content
       // follows t, w(t) at the origin.
-      const bool water_follows_time = material.name == "dem" && material.dem_cells->water_depends_on_time();
+      const bool water_follows_time = material.name == "dem" && material.dem_cells->water_follows_time;
       if (!program.empty())
         header.insert(header.end(), {"program_time [-]", "load_time [-]"});
       if (water_follows_time)

@@ -80,6 +80,23 @@ void declare_dem_cells(ParameterHandler &prm)
   prm.leave_subsection();
 }
 
+namespace
+{
+bool depends_on_time(const DemCells &cells)
+{
+  // muParser has no dependency query: compare the values at a few times and places.
+  const dealii::Point<3> places[] = {{0, 0, 0}, {0.3, 0.7, 0.1}, {1.3, -0.4, 2.1}};
+  for (const auto &x : places)
+    for (const double t : {0.37, 1.0, 1.73, 2.9, 7.1})
+      if (cells.water_content(x, t) != cells.water_content(x, 0.0))
+        return true;
+  for (const double t : cells.check_times)
+    if (cells.water_content(places[0], t) != cells.water_content(places[0], 0.0))
+      return true;
+  return false;
+}
+} // namespace
+
 std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
 {
   auto cells = std::make_shared<DemCells>();
@@ -125,6 +142,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
       throw dem::InputError("subsection 'DEM cells': water content = '" + cells->water_expression +
                             "' is not a function of x, y, z, t that can be evaluated");
     }
+  cells->water_follows_time   = depends_on_time(*cells);
   cells->preparation_pressure = prepare.prepare.target_pressure;
   for (int k = 0; k < n_packings; ++k)
     {
@@ -157,18 +175,10 @@ double DemCells::water_content(const dealii::Point<3> &x, double t) const
   return water->value(x);
 }
 
-bool DemCells::water_depends_on_time() const
+void DemCells::set_check_times(std::vector<double> times)
 {
-  // muParser has no dependency query: compare the values at a few times and places.
-  const dealii::Point<3> places[] = {{0, 0, 0}, {0.3, 0.7, 0.1}, {1.3, -0.4, 2.1}};
-  for (const auto &x : places)
-    for (const double t : {0.37, 1.0, 1.73, 2.9, 7.1})
-      if (water_content(x, t) != water_content(x, 0.0))
-        return true;
-  for (const double t : check_times)
-    if (water_content(places[0], t) != water_content(places[0], 0.0))
-      return true;
-  return false;
+  check_times        = std::move(times);
+  water_follows_time = depends_on_time(*this);
 }
 
 template <int dim>
@@ -196,7 +206,7 @@ dem_material_factory(std::shared_ptr<DemCells> cells)
                               std::to_string(t) + "; allowed: 0 <= w <= 1");
     const double w = cells->water_content(x3, 0.0);
     std::function<double(double)> water_at;
-    if (cells->water_depends_on_time())
+    if (cells->water_follows_time)
       water_at = [cells, x3](double t) { return cells->water_content(x3, t); };
     if (w == 0.0)
       return std::make_unique<coupling::DemMaterialPoint>(cells->settings, cells->library[index], water_at);

@@ -24,10 +24,12 @@ struct DemCells
   std::shared_ptr<coupling::DemPointSettings> settings;
   std::string water_expression = "0";         ///< w(x, y, z, t) [-]
   /// Pseudo-times at which the factory checks 0 <= w <= 1 at each new point (the bvp command
-  /// sets them over its load program); empty: t = 0 only.
+  /// sets them over its load program, set_check_times); empty: t = 0 only.
   std::vector<double> check_times;
-  /// True if the water-content expression names the pseudo-time t (wetting or drying stages).
-  bool water_depends_on_time() const;
+  /// True if the water-content expression depends on the pseudo-time t (wetting or drying
+  /// stages); found once, by parse_dem_cells and again by set_check_times.
+  bool water_follows_time = false;
+  void set_check_times(std::vector<double> times);
   /// w(x, t) [-].
   double water_content(const dealii::Point<3> &x, double t) const;
   double      preparation_pressure = 0.0;     ///< [Pa], compression positive

@@ -2,8 +2,12 @@
 # A strip footing on a weightless layer of DEM cells (issue 6, examples: footing on dry and wet
 # sand). The cells are prepared at q = 300 Pa and the layer is held there by a surcharge q on
 # its surface, the footing's faces included until the footing is pushed. What must hold:
-#  - the initial state is in equilibrium: over t in [0, 1] (nothing pushed) the footing carries
-#    no reaction beyond noise (|p| < 1 % of q);
+#  - over t in [0, 1] (nothing pushed, the footing's faces free) its reaction is the Newton
+#    residual there, below 1 % of q;
+#  - the initial state is in equilibrium: a twin run whose footing is held where it stands
+#    (final settlement 0) carries p = q, the surcharge, to 3 % (the relaxed cells' stresses
+#    scatter by ~1 % of p); without the surcharge on the footing's faces before the push, or on
+#    the surface, the layer would relax first and the held footing carry less;
 #  - pushing the footing raises its pressure above the surcharge q, monotonically here;
 #  - a footing on DEM cells with a density > 0 (gravity on a uniform state) is refused.
 # Usage: coupled_footing.sh meniscus
@@ -73,6 +77,18 @@ assert all(abs(r["footing_pressure"]) < 0.01 * q for r in before), "reaction bef
 assert after[0]["footing_pressure"] > q, "the pushed footing carries less than the surcharge"
 assert all(b["footing_pressure"] > a["footing_pressure"] for a, b in zip(after, after[1:])), "not monotonic"
 print("ok")
+PY
+sed -e "s|set final settlement    = 0.002|set final settlement    = 0|" -e "s|$work/out|$work/held|" \
+  "$work/case.prm" > "$work/held.prm"
+"$meniscus" bvp "$work/held.prm" > "$work/held.log" 2>&1 || { cat "$work/held.log"; exit 1; }
+/usr/bin/env python3 - "$work/held/history.csv" <<'PY'
+import csv, sys
+rows = list(csv.reader(open(sys.argv[1])))
+data = [dict(zip([h.split(" ")[0] for h in rows[0]], map(float, r))) for r in rows[1:]]
+held = [r["footing_pressure"] for r in data if r["pseudo_time"] > 1.0]
+print("held footing pressure [Pa]:", held)
+assert held and all(abs(p / 300.0 - 1) < 0.03 for p in held), "the held footing does not carry the surcharge q"
+print("ok: held footing carries q")
 PY
 sed -i "s|set density  = 0|set density  = 1600|" "$work/case.prm"
 rc=0; out=$("$meniscus" bvp "$work/case.prm" 2>&1) || rc=$?

@@ -219,6 +219,9 @@ BoundaryValueProblem<2> vertical_cut(const VerticalCutParameters &p, MaterialFac
   bvp.displacements.push_back({boundary::bottom, 0, zero});
   bvp.displacements.push_back({boundary::bottom, 1, zero});
   bvp.body_force = [p](const Point<2> &, double t) { return unit<2>(1, -p.density * p.gravity * t); };
+  if (p.surcharge > 0)
+    bvp.tractions.push_back(
+      {boundary::top, [q = p.surcharge](const Point<2> &, const Tensor<1, 2> &n, double) { return -q * n; }});
   return bvp;
 }
 

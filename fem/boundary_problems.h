@@ -59,7 +59,7 @@ struct FootingParameters
 /// Vertical cut of height H on a rough rigid base at toe level (plane strain): the face x = 0 is
 /// free, x = L rolls, the base is fixed. Load program: body force rho g t for t in [0, end], i.e.
 /// gravity ramped in (t = 1 is the real weight) and increased until collapse; the last converged
-/// t gives the critical unit weight gamma_c = rho g t.
+/// t gives the critical unit weight gamma_c = rho g t. A surcharge q acts on the top from t = 0.
 struct VerticalCutParameters
 {
   double       height         = 10.0;  ///< H [m]
@@ -70,6 +70,7 @@ struct VerticalCutParameters
   double       density        = 2000;  ///< rho [kg/m^3]
   double       gravity        = 9.81;  ///< g [m/s^2]
   double       maximum_factor = 3.0;   ///< largest gravity multiplier tried [-]
+  double       surcharge      = 0.0;   ///< q on the top surface [Pa]
   std::string  mesh_file;
 };
 

@@ -216,6 +216,11 @@ public:
   /// Volume average of stress (tension positive) and strain over the mesh, 3x3 [Pa], [-].
   SymmetricTensor<2, 3> average_stress() const;
   SymmetricTensor<2, 3> average_strain() const;
+  /// |f_ext - f_int| / |f_int| of the committed state under the loads at t, over the free dofs
+  /// [-] (0 if both vanish): how far a prestressed initial state (DEM cells prepared in place)
+  /// is from equilibrium. The material points answer a zero increment (a DEM point with
+  /// 'reuse unchanged increment' returns its committed state without running). Collective.
+  double out_of_balance(double t);
   /// Largest |u_component| over the dofs on `boundary` [m].
   double max_abs_displacement(boundary_id boundary, unsigned int component) const;
   /// Error of the displacement against an exact field, L2 [m] and H1 seminorm [-].

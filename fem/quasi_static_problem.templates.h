@@ -516,6 +516,15 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
 }
 
 template <int dim>
+double QuasiStaticProblem<dim>::out_of_balance(double t)
+{
+  if (!is_setup_)
+    setup();
+  const double r = assemble(t, false);
+  return r == 0.0 ? 0.0 : r / force_scale_;
+}
+
+template <int dim>
 void QuasiStaticProblem<dim>::solve_linear(dealii::TrilinosWrappers::MPI::Vector &du)
 {
   dealii::TimerOutput::Scope scope(timer_, "linear solve");

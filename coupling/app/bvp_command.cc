@@ -176,7 +176,22 @@ struct CutSection : fem::VerticalCutParameters
     app::declare(prm, "refinements", "1", Integer(0, 8), "Global refinements [-].");
     app::declare(prm, "maximum gravity factor", "3", Double(1e-3, 1e3),
                  "Gravity multiplier at the end of the program [-]; t = 1 is the real weight, the "
-                 "run stops at collapse if that comes first.");
+                 "run stops at collapse if that comes first. material = dem: the program starts "
+                 "with an excavation (below) and this is the end of s > 1.");
+    app::declare(prm, "surcharge", "0", Double(0.0),
+                 "Pressure q on the top surface [Pa], applied from t = 0. material = dem: > 0 "
+                 "(the shallowest cells need confinement). The cells start in a geostatic "
+                 "isotropic state p(y) = q + rho_b g (H - y) (rho_b: the cells' bulk density, "
+                 "earth pressure coefficient 1), held on the face x = 0 by the excavated soil's "
+                 "support p(y); over s in [0, 1] that support is removed (excavation at the real "
+                 "weight), then for s > 1 gravity is multiplied by s.");
+    app::declare(prm, "reference cohesion", "-1", Double(),
+                 "Cohesion c of the soil [Pa] for the Rankine estimates in summary.json (material "
+                 "= dem: from the cells' own element tests); < 0: none (drucker-prager uses its own c "
+                 "and phi).");
+    app::declare(prm, "reference friction angle", "30", Double(0.0, 89.0),
+                 "Friction angle phi of the soil [deg] for the Rankine estimates (with 'reference "
+                 "cohesion').");
     prm.leave_subsection();
   }
   void parse(ParameterHandler &prm)
@@ -188,8 +203,12 @@ struct CutSection : fem::VerticalCutParameters
     cells_long     = prm.get_integer("cells long");
     refinements    = prm.get_integer("refinements");
     maximum_factor = prm.get_double("maximum gravity factor");
+    surcharge      = prm.get_double("surcharge");
+    reference_cohesion       = prm.get_double("reference cohesion");
+    reference_friction_angle = prm.get_double("reference friction angle") * degree;
     prm.leave_subsection();
   }
+  double reference_cohesion = -1, reference_friction_angle = 0; ///< [Pa], [rad]
 };
 
 struct MaterialParameters
@@ -207,7 +226,9 @@ struct MaterialParameters
     app::declare(prm, "material", "drucker-prager", Selection("linear-elastic|drucker-prager|dem"),
                  "Constitutive law at every quadrature point; dem: a periodic DEM cell per point, "
                  "set up in subsection 'DEM cells'.");
-    app::declare(prm, "density", "2000", Double(0.0), "Mass density rho [kg/m^3] (body force rho g).");
+    app::declare(prm, "density", "2000", Double(0.0),
+                 "Mass density rho [kg/m^3] (body force rho g). material = dem: 0, not an input (a "
+                 "vertical cut weighs its cells' own bulk density; a footing layer is weightless).");
     app::declare(prm, "Young's modulus", "2e7", Double(1.0), "E [Pa].");
     app::declare(prm, "Poisson's ratio", "0.3", Double(-0.999, 0.499), "nu [-].");
     app::declare(prm, "cohesion", "1e4", Double(0.0), "Initial cohesion c0 [Pa] (drucker-prager).");
@@ -551,6 +572,36 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
                                }});
     }
 
+  if (material.name == "dem" && problem_prm.type == "vertical-cut")
+    {
+      // A DEM soil weighs its cells' own bulk density, and starts in the geostatic state of the
+      // uncut ground (earth pressure coefficient 1, which the cells are prepared in): p(y) = q +
+      // rho_b g (H - y) is in equilibrium with the weight, the surcharge q on top, the supports,
+      // and a support p(y) on the face x = 0 from the soil that is to be excavated. s in [0, 1]
+      // removes that support at the real weight; s > 1 multiplies gravity by s.
+      const double rho_b = material.dem_cells->bulk_density();
+      if (material.density > 0.0)
+        throw dem::InputError("subsection 'Material': density = " + MaterialParameters::prm_value(material.density) +
+                              " kg/m^3 with material = dem and type = vertical-cut; allowed: 0 (a DEM soil weighs "
+                              "its cells' own bulk density, here " + MaterialParameters::prm_value(rho_b) + " kg/m^3)");
+      if (!(cut.surcharge > 0.0))
+        throw dem::InputError("subsection 'Vertical cut': surcharge = " + MaterialParameters::prm_value(cut.surcharge) +
+                              " Pa with material = dem; allowed: > 0 (the shallowest cells need a confining pressure)");
+      cut.density = rho_b;
+      const double q = cut.surcharge, g = problem_prm.gravity, H = cut.height;
+      const auto   geostatic = [=](double y) { return q + rho_b * g * (H - y); };
+      material.dem_cells->initial_pressure = [geostatic](const dealii::Point<3> &x) { return geostatic(x[1]); };
+      using Normal = dealii::Tensor<1, dim>;
+      bvp.body_force = [=](const dealii::Point<dim> &, double s) {
+        Normal f;
+        f[dim - 1] = -rho_b * g * std::max(1.0, s);
+        return f;
+      };
+      bvp.tractions.push_back({fem::boundary::left, [geostatic](const dealii::Point<dim> &x, const Normal &n, double s) {
+                                 return Normal(-(1.0 - std::min(s, 1.0)) * geostatic(x[dim - 1]) * n);
+                               }});
+    }
+
   // The load program: the problem's loads at s(t); the run covers the program's pseudo-time.
   const double own_end = bvp.end_time;
   const auto   program = parse_load_program(problem_prm.load_program, own_end);
@@ -587,6 +638,8 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       // problem's own columns are those of its program at s), and, for DEM cells whose water content
       // follows t, w(t) at the origin.
       const bool water_follows_time = material.name == "dem" && material.dem_cells->water_follows_time;
+      if (material.name == "dem" && problem_prm.type == "vertical-cut")
+        header.push_back("excavated_fraction [-]");
       if (!program.empty())
         header.insert(header.end(), {"program_time [-]", "load_time [-]"});
       if (water_follows_time)
@@ -604,7 +657,15 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
             if (problem_prm.type == "footing")
               row = fem::footing_history_row(problem, footing, s), peak = std::max(peak, row[2]);
             else if (problem_prm.type == "vertical-cut")
-              row = fem::cut_history_row(problem, cut, s), peak = s;
+              {
+                row = fem::cut_history_row(problem, cut, s), peak = s;
+                if (material.name == "dem") // the excavation, then gravity factor s (see above)
+                  {
+                    row[0] = std::max(1.0, s);
+                    row[1] = cut.density * problem_prm.gravity * row[0];
+                    row.push_back(std::min(s, 1.0));
+                  }
+              }
             else
               row = fem::compression_history_row<2>(problem, compression, s), peak = std::max(peak, row[5]);
           }
@@ -807,6 +868,16 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
           elapsed = dealii::Utilities::MPI::broadcast(MPI_COMM_WORLD, elapsed, 0);
           return elapsed > budget;
         };
+      // A DEM problem starts from its cells' prepared stresses: how far that state is from
+      // equilibrium under the loads at t = 0 (the scale is the cells' relaxation tolerance).
+      double initial_out_of_balance = -1;
+      if (material.name == "dem" && !context.restart)
+        {
+          initial_out_of_balance = problem.out_of_balance(0.0);
+          if (root)
+            std::cout << "bvp: the initial state is out of balance by " << 100 * initial_out_of_balance
+                      << " % of the internal force\n";
+        }
       last_step_end     = std::chrono::steady_clock::now();
       const auto result = problem.run();
       if (root)
@@ -835,14 +906,42 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
         }
       else if (problem_prm.type == "vertical-cut")
         {
-          const double gamma = material.density * problem_prm.gravity * result.final_time;
-          r.set("last_converged_gravity_factor", result.final_time);
+          // DEM: s in [0, 1] is the excavation at the real weight, then the gravity factor is s.
+          const bool   dem_cut = material.name == "dem";
+          const double s       = problem.load_time(result.final_time);
+          const double factor  = dem_cut ? std::max(1.0, s) : s;
+          const double gamma   = cut.density * problem_prm.gravity * factor;
+          r.set("last_converged_gravity_factor", factor);
           r.set("critical_unit_weight_N_per_m3", gamma);
           if (material.name == "drucker-prager" && material.dp.cohesion > 0)
             r.set("stability_number_gamma_H_over_c", gamma * cut.height / material.dp.cohesion);
+          if (dem_cut)
+            {
+              r.set("cells_bulk_density_kg_per_m3", cut.density);
+              r.set("excavated_fraction", std::min(s, 1.0));
+              r.set("stands_at_real_weight", s >= 1.0);
+            }
+          // Rankine (active pressure with tension, on the whole height; surcharge q): the cut needs a
+          // face support fraction Ka - 2 c sqrt(Ka) / (q + gamma H / 2) of the geostatic p(y) at the
+          // real weight, and without support stands up to the gravity factor
+          // (4 c sqrt(Kp) - 2 q) / (rho g H).
+          double c = cut.reference_cohesion, phi = cut.reference_friction_angle;
+          if (material.name == "drucker-prager")
+            c = material.dp.cohesion, phi = material.dp.friction_angle;
+          if (c >= 0)
+            {
+              const double Ka = (1 - std::sin(phi)) / (1 + std::sin(phi)), weight = cut.density * problem_prm.gravity;
+              const double H  = cut.height, q = cut.surcharge;
+              r.set("rankine_critical_gravity_factor", (4 * c / std::sqrt(Ka) - 2 * q) / (weight * H));
+              r.set("rankine_critical_height_m", (4 * c / std::sqrt(Ka) - 2 * q) / weight);
+              if (dem_cut)
+                r.set("rankine_face_support_at_collapse", Ka - 2 * c * std::sqrt(Ka) / (q + weight * H / 2));
+            }
         }
       else
         r.set("peak_deviator_stress_Pa", peak);
+      if (initial_out_of_balance >= 0)
+        r.set("initial_out_of_balance", initial_out_of_balance);
       if (material.name == "dem")
         {
           // Cost figures of the DEM cells, gathered over all ranks.

@@ -3,6 +3,7 @@
 #include <deal.II/base/function_parser.h>
 
 #include <cmath>
+#include <sstream>
 
 #include "coupling/app/dem_parameters.h"
 #include "coupling/app/output.h"
@@ -82,6 +83,13 @@ void declare_dem_cells(ParameterHandler &prm)
 
 namespace
 {
+std::string coordinates(const dealii::Point<3> &x)
+{
+  std::ostringstream os;
+  os << x[0] << ", " << x[1] << ", " << x[2];
+  return os.str();
+}
+
 bool depends_on_time(const DemCells &cells)
 {
   // muParser has no dependency query: compare the values at a few times and places.
@@ -169,6 +177,14 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   return cells;
 }
 
+double DemCells::bulk_density() const
+{
+  double sum = 0.0;
+  for (const auto &c : library)
+    sum += c.material.density * c.solid_fraction();
+  return sum / library.size();
+}
+
 double DemCells::water_content(const dealii::Point<3> &x, double t) const
 {
   water->set_time(t);
@@ -205,26 +221,39 @@ dem_material_factory(std::shared_ptr<DemCells> cells)
                               "' evaluates to " + std::to_string(v) + " at a Gauss point at t = " +
                               std::to_string(t) + "; allowed: 0 <= w <= 1");
     const double w = cells->water_content(x3, 0.0);
+    const double p = cells->initial_pressure ? cells->initial_pressure(x3) : cells->preparation_pressure;
+    if (!(p > 0.0) || !std::isfinite(p))
+      throw dem::InputError("a DEM cell at (" + coordinates(x3) + ") m would start at a mean pressure of " +
+                            std::to_string(p) + " Pa; allowed: > 0 (a cell needs confinement)");
     std::function<double(double)> water_at;
     if (cells->water_follows_time)
       water_at = [cells, x3](double t) { return cells->water_content(x3, t); };
-    if (w == 0.0)
+    if (w == 0.0 && p == cells->preparation_pressure)
       return std::make_unique<coupling::DemMaterialPoint>(cells->settings, cells->library[index], water_at);
     // Cells are created serially on each rank, so a plain cache is enough.
-    auto it = cells->wetted.find({index, w});
-    if (it == cells->wetted.end())
+    const auto state = std::make_tuple(index, w, p);
+    auto it = cells->initial_states.find(state);
+    if (it == cells->initial_states.end())
       {
         dem::PeriodicCell c = cells->library[index];
         c.compute_stiffness = true;
-        dem::Program p;
-        p.progress = false;
+        dem::Program program;
+        program.progress = false;
         dem::Stage s = cells->wet_stage;
-        s.water_content = w;
-        p.stages = {s};
-        dem::ProgramRunner(c, p).run();
+        if (w > 0.0)
+          s.water_content = w;
+        else
+          s.kind = dem::StageKind::relax;
+        for (int a = 0; a < 3; ++a)
+          s.control.target_stress[a] = -p;
+        program.stages = {s};
+        if (!dem::ProgramRunner(c, program).run().back().converged)
+          throw dem::RunError("the DEM cell of the Gauss point at (" + coordinates(x3) + ") m did not settle at " +
+                              std::to_string(p) + " Pa (water content " + std::to_string(w) + ") within " +
+                              std::to_string(s.relax.max_steps) + " relaxation steps (Packing subsection)");
         c.L.setZero();
         c.compute_stiffness = false;
-        it = cells->wetted.emplace(std::make_pair(index, w), std::move(c)).first;
+        it = cells->initial_states.emplace(state, std::move(c)).first;
       }
     return std::make_unique<coupling::DemMaterialPoint>(cells->settings, it->second, water_at);
   };

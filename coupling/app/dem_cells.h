@@ -11,6 +11,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "coupling/dem_material_point.h"
@@ -33,8 +34,16 @@ struct DemCells
   /// w(x, t) [-].
   double water_content(const dealii::Point<3> &x, double t) const;
   double      preparation_pressure = 0.0;     ///< [Pa], compression positive
+  /// Initial mean pressure of the cell at x [Pa], compression positive, reached from the
+  /// library packing (prepared at preparation_pressure) by an isotropic stress-controlled
+  /// relaxation: a geostatic initial state. Empty: preparation_pressure everywhere.
+  std::function<double(const dealii::Point<3> &)> initial_pressure;
+  /// Bulk density of the library's packings, grain density times solid fraction (their mean)
+  /// [kg/m^3]: the weight of a DEM soil.
+  double bulk_density() const;
   dem::Stage  wet_stage;                      ///< how a cell is wetted at creation
-  std::map<std::pair<std::size_t, double>, dem::PeriodicCell> wetted; ///< cache
+  /// Cells brought to (packing, water content, pressure), reused by points that share them.
+  std::map<std::tuple<std::size_t, double, double>, dem::PeriodicCell> initial_states;
   std::shared_ptr<dealii::FunctionParser<3>> water; ///< the parsed expression (serial use per rank)
 };
 
@@ -45,7 +54,9 @@ std::shared_ptr<DemCells> parse_dem_cells(dealii::ParameterHandler &prm);
 
 /// The material factory: the packing is chosen from the Gauss point's position (a hash, so
 /// independent of the rank and of the order of creation), wetted at w(x, 0) by the paper's global
-/// rule and relaxed at the preparation pressure, then copied into the point. If w depends on t,
+/// rule and relaxed at its initial pressure (the preparation pressure unless initial_pressure is
+/// set), then copied into the point. A cell that does not reach that state within the
+/// relaxation's step limit is an error (dem::RunError naming the point). If w depends on t,
 /// the point follows w(x, t) along the load program (DemMaterialPoint::set_time).
 template <int dim>
 std::function<std::unique_ptr<fem::MaterialPoint>(const dealii::Point<dim> &)>

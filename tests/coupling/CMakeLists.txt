@@ -12,6 +12,9 @@ set_tests_properties(coupled_wetting_stage PROPERTIES LABELS "regression")
 add_test(NAME coupled_footing
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_footing.sh $<TARGET_FILE:meniscus>)
 set_tests_properties(coupled_footing PROPERTIES LABELS "regression")
+add_test(NAME coupled_cut
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_cut.sh $<TARGET_FILE:meniscus>)
+set_tests_properties(coupled_cut PROPERTIES LABELS "regression")
 add_test(NAME coupled_restart
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_restart.sh $<TARGET_FILE:meniscus>
                  ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)

@@ -4,12 +4,13 @@
 #   fem_scaling      assembly and solve time per Newton iteration, 1e4 and 1e5 dofs, 1 and 2 ranks
 #   seed_table1      the seed paper's 15-run shear-box campaign (+ periodic cell); --quick: small
 #   speed_vs_error   every fidelity knob of the cell test against its error, Pareto charts, report
+#   speed_vs_error_multiscale   the knobs of the coupled wet biaxial (main job) against a reference
 #   biaxial_512      the multiscale comparison case (512 DEM cells, 100 load steps) on 2 ranks
 # Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 name="${1:-}"
-[ -n "$name" ] || { sed -n '2,8p' "$0"; exit 2; }
+[ -n "$name" ] || { sed -n '2,9p' "$0"; exit 2; }
 shift
 scripts/setup.sh >/dev/null
 mkdir -p benchmarks/results
@@ -32,5 +33,7 @@ case "$name" in
       > results/biaxial_512.log 2>&1 || { tail -30 results/biaxial_512.log; exit 1; }
     wall=$(python3 -c "import time,sys; print(time.time() - float(sys.argv[1]))" "$t0")
     /usr/bin/python3 benchmarks/biaxial_512/make_json.py "$out" "$wall" benchmarks/results/biaxial_512.json "$prm" ;;
-  *) echo "unknown benchmark '$name'"; sed -n '2,8p' "$0"; exit 2 ;;
+  speed_vs_error_multiscale)
+    /usr/bin/python3 benchmarks/speed_vs_error/multiscale.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
+  *) echo "unknown benchmark '$name'"; sed -n '2,9p' "$0"; exit 2 ;;
 esac

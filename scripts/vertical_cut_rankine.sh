@@ -25,6 +25,7 @@ for w in 0 0.01; do
     for seed in 1 2; do
       name="w${w}_p${p}_s${seed}"
       first=water; [ "$w" = 0 ] && first=relax
+      isotropic=$(for c in xx yy zz; do printf '  set control %s = stress\n  set stress %s = %s\n' $c $c "$p"; done)
       cat > "$out/$name.prm" <<PRM
 set output directory = $out/$name
 set number of stages = 3
@@ -45,22 +46,12 @@ subsection Stage 1
   set label = to the geostatic pressure
   set type = $first
   set water content = $w
-  set control xx = stress
-  set control yy = stress
-  set control zz = stress
-  set stress xx = $p
-  set stress yy = $p
-  set stress zz = $p
+$isotropic
 end
 subsection Stage 2
   set label = settle
   set type = relax
-  set control xx = stress
-  set control yy = stress
-  set control zz = stress
-  set stress xx = $p
-  set stress yy = $p
-  set stress zz = $p
+$isotropic
 end
 subsection Stage 3
   set label = active: lateral stretch at constant vertical stress

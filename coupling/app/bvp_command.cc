@@ -227,8 +227,9 @@ struct MaterialParameters
                  "Constitutive law at every quadrature point; dem: a periodic DEM cell per point, "
                  "set up in subsection 'DEM cells'.");
     app::declare(prm, "density", "2000", Double(0.0),
-                 "Mass density rho [kg/m^3] (body force rho g). material = dem: 0, not an input (a "
-                 "vertical cut weighs its cells' own bulk density; a footing layer is weightless).");
+                 "Mass density rho [kg/m^3] (body force rho g; footing and vertical cut). material = "
+                 "dem: 0 there, it is not an input (a vertical cut weighs its cells' own bulk "
+                 "density; a footing layer is weightless).");
     app::declare(prm, "Young's modulus", "2e7", Double(1.0), "E [Pa].");
     app::declare(prm, "Poisson's ratio", "0.3", Double(-0.999, 0.499), "nu [-].");
     app::declare(prm, "cohesion", "1e4", Double(0.0), "Initial cohesion c0 [Pa] (drucker-prager).");
@@ -550,16 +551,30 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
 
   if (material.name == "dem" && problem_prm.type == "footing")
     {
-      // The cells are prepared at an isotropic pressure q, so the layer starts in that state,
-      // held by the supports and by a surcharge q on its surface: on the footing's faces too
-      // until the footing's displacement condition takes over (the load time it becomes active
-      // after), when its reaction starts from q B / 2. The layer is weightless: a geostatic (depth-dependent) initial
-      // state of the cells is not implemented, and gravity on a uniform state would not be in
-      // equilibrium.
+      // The cells are prepared at an isotropic pressure q, held by the supports and by a
+      // surcharge q on the surface: on the footing's faces too until the footing's displacement
+      // condition takes over (the load time it becomes active after), when its reaction starts
+      // from q B / 2. With gravity, the layer weighs its cells' own bulk density rho_b from the
+      // start and the cells begin in the geostatic state p(y) = q + rho_b g (D - y) (earth
+      // pressure coefficient 1), in equilibrium with the weight, q and the rollers; g = 0 gives a
+      // weightless layer at p = q.
+      const double rho_b = material.dem_cells->bulk_density();
       if (material.density > 0.0)
         throw dem::InputError("subsection 'Material': density = " + MaterialParameters::prm_value(material.density) +
-                              " kg/m^3 with material = dem and type = footing; allowed: 0 (a weightless layer "
-                              "under the surcharge of the cells' preparation pressure)");
+                              " kg/m^3 with material = dem and type = footing; allowed: 0 (a DEM layer weighs its "
+                              "cells' own bulk density, here " + MaterialParameters::prm_value(rho_b) +
+                              " kg/m^3; subsection 'Problem': gravity = 0 for a weightless layer)");
+      if (problem_prm.gravity > 0.0)
+        {
+          const double q = material.dem_cells->preparation_pressure, g = problem_prm.gravity, D = footing.depth;
+          material.dem_cells->initial_pressure = [=](const dealii::Point<3> &x) { return q + rho_b * g * (D - x[1]); };
+          footing.density = rho_b;
+          bvp.body_force  = [=](const dealii::Point<dim> &, double) {
+            dealii::Tensor<1, dim> f;
+            f[dim - 1] = -rho_b * g;
+            return f;
+          };
+        }
       const double q      = material.dem_cells->preparation_pressure;
       double       pushed = std::numeric_limits<double>::infinity();
       for (const auto &c : bvp.displacements)
@@ -901,6 +916,8 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       if (problem_prm.type == "footing")
         {
           r.set("peak_footing_pressure_Pa", peak);
+          if (material.name == "dem" && problem_prm.gravity > 0.0)
+            r.set("cells_bulk_density_kg_per_m3", footing.density);
           if (material.name == "drucker-prager" && material.dp.friction_angle == 0 && material.dp.cohesion > 0)
             r.set("peak_pressure_over_prandtl", peak / ((2 + M_PI) * material.dp.cohesion));
         }

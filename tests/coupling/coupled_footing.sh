@@ -9,7 +9,12 @@
 #    scatter by ~1 % of p); without the surcharge on the footing's faces before the push, or on
 #    the surface, the layer would relax first and the held footing carry less;
 #  - pushing the footing raises its pressure above the surcharge q, monotonically here;
-#  - a footing on DEM cells with a density > 0 (gravity on a uniform state) is refused.
+#  - with gravity the layer weighs its cells' bulk density and starts geostatic, p(y) = q +
+#    rho_b g (D - y): held where it stands, the footing still carries q to 3 %, and the initial
+#    state is out of balance by less than 10 % of the internal force (the 80-grain cells' own
+#    stress scatter, as in coupled_cut.sh; a layer left at p = q under its weight would be out
+#    by the weight itself, here 5 times q at the base);
+#  - a footing on DEM cells with a density > 0 (the weight is the cells' own) is refused.
 # Usage: coupled_footing.sh meniscus
 set -eu
 meniscus="$1"
@@ -20,6 +25,7 @@ subsection Problem
   set type                  = footing
   set finite element degree = 1
   set quadrature points     = 2
+  set gravity               = 0
 end
 subsection Footing
   set footing width       = 0.1
@@ -89,6 +95,22 @@ held = [r["footing_pressure"] for r in data if r["pseudo_time"] > 1.0]
 print("held footing pressure [Pa]:", held)
 assert held and all(abs(p / 300.0 - 1) < 0.03 for p in held), "the held footing does not carry the surcharge q"
 print("ok: held footing carries q")
+PY
+sed -e "s|set gravity               = 0|set gravity               = 9.81|" -e "s|$work/held|$work/heavy|" \
+  "$work/held.prm" > "$work/heavy.prm"
+"$meniscus" bvp "$work/heavy.prm" > "$work/heavy.log" 2>&1 || { cat "$work/heavy.log"; exit 1; }
+/usr/bin/env python3 - "$work/heavy" <<'PY'
+import csv, json, sys
+rows = list(csv.reader(open(sys.argv[1] + "/history.csv")))
+data = [dict(zip([h.split(" ")[0] for h in rows[0]], map(float, r))) for r in rows[1:]]
+held = [r["footing_pressure"] for r in data if r["pseudo_time"] > 1.0]
+results = json.load(open(sys.argv[1] + "/summary.json"))["results"]
+imbalance, rho_b = results["initial_out_of_balance"], results["cells_bulk_density_kg_per_m3"]
+print("heavy layer: rho_b", rho_b, "kg/m^3, initial out of balance", imbalance, ", held footing pressure [Pa]:", held)
+assert 1000 < rho_b < 2600, "bulk density outside grain density x any solid fraction of a packing"
+assert 0 <= imbalance < 0.1, "the geostatic state is not in equilibrium"
+assert held and all(abs(p / 300.0 - 1) < 0.03 for p in held), "the held footing on a heavy layer does not carry q"
+print("ok: heavy layer starts geostatic")
 PY
 sed -i "s|set density  = 0|set density  = 1600|" "$work/case.prm"
 rc=0; out=$("$meniscus" bvp "$work/case.prm" 2>&1) || rc=$?

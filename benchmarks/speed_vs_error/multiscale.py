@@ -1,0 +1,258 @@
+#!/usr/bin/python3
+"""Speed against error of the multiscale problem: the main job's wet biaxial test
+(examples/bvp/biaxial_wet.prm: 8 DEM cells of 200 grains at w = 1 %, 300 Pa, axial strain 2 %).
+
+Every setting is one `meniscus bvp` run (one rank) of that file with one knob changed from the
+example's own settings (DEFAULT below: the sweep is around the default, which is the
+refinement level chosen for the example). The truth is the default with the costliest DEM
+knobs refined further (TRUTH); the refinement study is the sequence PREVIOUS (the main job's
+settings until 6460bda) -> DEFAULT -> TRUTH and the knobs' own sweeps. The same packings are
+used everywhere (the cells' seeds do not change), except for the particles-per-cell knob, whose
+packings differ and whose error includes that sampling.
+Error: the relative error of the peak deviator (error), and the relative L2 of the deviator
+q(axial strain) over the common strain range, sampled every 1e-3 and divided by the truth's
+peak. A run that stops before the end of the program (Newton at the noise floor) is marked
+incomplete and kept off the Pareto front; its L2 error covers the range it reached.
+The naive scheme of issue 7: every Gauss point runs its cell in every Newton iteration (no
+reuse of unchanged increments, no tangent answers) and every update relaxes for a fixed number
+of DEM steps (tolerances 0, so 'maximum relax steps' always run).
+
+Usage: multiscale.py MENISCUS OUTDIR [--jobs N] [--work DIR]   (two runs at a time by default;
+wall_s is each run's own wall time from its summary.json; --work re-uses the runs DIR holds)
+Writes OUTDIR/speed_vs_error_multiscale.json (each setting with wall_s and error),
+speed_vs_error_multiscale.md and speed_vs_error_multiscale.png.
+"""
+import concurrent.futures
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from report import pareto  # noqa: E402
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+BASE = "examples/bvp/biaxial_wet.prm"
+# The example's own settings (its defaults) for the knobs swept here, for the record.
+DEFAULT = {
+    ("DEM cells", "inertial number"): "2.5e-3",
+    ("DEM cells", "relax stress tolerance"): "3e-3",
+    ("DEM cells", "maximum relax steps"): "3000",
+    ("DEM cells/Numerics", "time step factor"): "0.1",
+    ("DEM cells", "tangent"): "scaled-network",
+    ("DEM cells", "reuse unchanged increment"): "true",
+    ("DEM cells", "tangent answer tolerance"): "0",
+    ("Newton", "relative tolerance"): "2e-3",
+    ("Load stepping", "maximum step"): "0.1",
+}
+# The truth: the default with the two costliest DEM knobs halved (inertial number) and divided
+# by three (relaxation tolerance) again; the default's distance to it is the default's error.
+TRUTH = {
+    ("DEM cells", "inertial number"): "1.25e-3",
+    ("DEM cells", "relax stress tolerance"): "1e-3",
+    ("DEM cells", "maximum relax steps"): "6000",
+}
+# The main job's settings until 6460bda (the 'default' of the first campaign).
+PREVIOUS = {
+    ("DEM cells", "inertial number"): "5e-3",
+    ("DEM cells", "relax stress tolerance"): "1e-2",
+    ("DEM cells", "maximum relax steps"): "500",
+    ("Newton", "relative tolerance"): "5e-3",
+    ("Load stepping", "maximum step"): "0.2",
+    ("Load stepping", "initial step"): "0.2",
+    ("Load stepping", "minimum step"): "0.02",
+}
+
+
+def step(v):
+    return {("Load stepping", "maximum step"): v, ("Load stepping", "initial step"): v,
+            ("Load stepping", "minimum step"): str(float(v) / 10)}
+
+
+# knob -> list of (value shown, overrides of the default)
+KNOBS = {
+    "inertial_number": [(v, {("DEM cells", "inertial number"): v}) for v in ("1e-2", "5e-3")],
+    "relax_stress_tolerance": [(v, {("DEM cells", "relax stress tolerance"): v}) for v in ("3e-2", "1e-2")],
+    "time_step_factor": [(v, {("DEM cells/Numerics", "time step factor"): v}) for v in ("0.2", "0.05")],
+    "newton_tolerance": [(v, {("Newton", "relative tolerance"): v}) for v in ("1e-2", "5e-3")],
+    "load_step": [(v, step(v)) for v in ("0.2", "0.05")],
+    "tangent": [(v, {("DEM cells", "tangent"): v}) for v in ("network", "perturbation")],
+    "tangent_answer_tolerance": [(v, {("DEM cells", "tangent answer tolerance"): v}) for v in ("1e-5", "1e-4")],
+    "reuse_unchanged_increment": [("false", {("DEM cells", "reuse unchanged increment"): "false"})],
+    "particles_per_cell": [(v, {("DEM cells/Packing", "number of grains"): v}) for v in ("100", "400")],
+    "previous_default": [("", PREVIOUS)],
+    "naive": [(v, {("DEM cells", "reuse unchanged increment"): "false",
+                   ("DEM cells", "relax stress tolerance"): "0",
+                   ("DEM cells", "relax unbalanced force tolerance"): "0",
+                   ("DEM cells", "maximum relax steps"): v}) for v in ("1000", "3000")],
+}
+
+
+def prm_text(outdir, overrides):
+    """The base file, then the overrides appended (a later 'set' of an entry wins)."""
+    text = open(BASE).read()
+    extra = {("", "output directory"): outdir, ("Output", "vtu interval"): "0", ("Output", "verbose"): "false"}
+    extra.update(overrides)
+    for (section, entry), value in extra.items():
+        parts = [p for p in section.split("/") if p]
+        text += "".join(f"subsection {p}\n" for p in parts) + f"set {entry} = {value}\n" + "end\n" * len(parts)
+    return text
+
+
+def run(meniscus, work, name, overrides):
+    """One bvp run (skipped if WORK already holds its complete results: re-analysis)."""
+    out = os.path.join(work, name)
+    prm = out + ".prm"
+    text = prm_text(out, overrides)
+    summary_file = os.path.join(out, "summary.json")
+    if not (os.path.exists(summary_file) and os.path.exists(prm) and open(prm).read() == text):
+        with open(prm, "w") as f:
+            f.write(text)
+        p = subprocess.run([meniscus, "bvp", prm], capture_output=True, text=True)
+        if p.returncode != 0:
+            raise RuntimeError(f"{name}: meniscus bvp failed ({p.returncode}):\n{p.stdout[-2000:]}{p.stderr[-2000:]}")
+    rows = list(csv.DictReader(open(os.path.join(out, "history.csv"))))
+    curve = [(float(r["axial_strain [-]"]), float(r["deviator_stress [Pa]"])) for r in rows]
+    summary = json.load(open(summary_file))
+    results = summary["results"]
+    return {"name": name, "wall_s": summary["wall_time_s"], "curve": curve, "completed": bool(results["completed"]),
+            "newton_iterations": results["newton_iterations"], "steps": results["steps"],
+            "cutbacks": results["cutbacks"]}
+
+
+def interpolate(curve, x):
+    pts = [(0.0, 0.0)] + curve
+    x = min(x, pts[-1][0])  # a sample a rounding error past the end
+    for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
+        if x0 <= x <= x1:
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0) if x1 > x0 else y1
+    return None
+
+
+def errors(curve, ref):
+    peak_ref = max(q for _, q in ref)
+    end = min(curve[-1][0], ref[-1][0])
+    xs = [k * 1e-3 for k in range(1, int(end / 1e-3 + 1e-9) + 1)]
+    diff = [(interpolate(curve, x) - interpolate(ref, x)) ** 2 for x in xs]
+    l2 = (sum(diff) / len(diff)) ** 0.5 / peak_ref if diff else float("nan")
+    return l2, abs(max(q for _, q in curve) - peak_ref) / peak_ref
+
+
+def main():
+    meniscus, outdir = sys.argv[1], sys.argv[2]
+    jobs = int(sys.argv[sys.argv.index("--jobs") + 1]) if "--jobs" in sys.argv else 2
+    # --work DIR: run there, and re-use the runs it already holds (same parameter file)
+    work = sys.argv[sys.argv.index("--work") + 1] if "--work" in sys.argv else tempfile.mkdtemp(
+        prefix="speed_vs_error_multiscale.")
+    os.makedirs(work, exist_ok=True)
+    cases = [("truth", "truth", "", TRUTH), ("default", "default", "", {})]
+    for knob, values in KNOBS.items():
+        for value, overrides in values:
+            cases.append((f"{knob}_{value}", knob, value, overrides))
+    t0 = time.time()
+    with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = {name: pool.submit(run, meniscus, work, name, ov) for name, _, _, ov in cases}
+        done = {name: f.result() for name, f in futures.items()}
+    ref = done["truth"]["curve"]
+    peak_ref = max(q for _, q in ref)
+    results = []
+    for name, knob, value, _ in cases:
+        r = done[name]
+        l2, peak = errors(r["curve"], ref)
+        results.append({"name": name, "knob": knob, "value": value, "wall_s": r["wall_s"], "error": peak,
+                        "peak_error": peak, "l2_error": l2, "peak_deviator_Pa": max(q for _, q in r["curve"]),
+                        "completed": r["completed"], "final_axial_strain": r["curve"][-1][0],
+                        "steps": r["steps"], "cutbacks": r["cutbacks"], "newton_iterations": r["newton_iterations"]})
+    by = {r["name"]: r for r in results}
+    fastest_ok = min((r for r in results if r["knob"] not in ("truth", "particles_per_cell", "naive")
+                      and r["completed"] and r["peak_error"] <= 0.02), key=lambda r: r["wall_s"], default=None)
+    naive = by["naive_3000"]
+    data = {"problem": "wet biaxial, examples/bvp/biaxial_wet.prm (8 DEM cells of 200 grains, w = 1 %, 300 Pa)",
+            "error_definition": "relative error of the peak deviator against the truth run (error); relative L2 "
+                                "of q(axial strain) over the common range, sampled every 1e-3, over the truth's peak (l2_error)",
+            "truth_peak_deviator_Pa": peak_ref, "jobs": jobs,
+            "sum_of_run_wall_s": sum(r["wall_s"] for r in results),
+            "speedup_at_2pct_over_naive": (naive["wall_s"] / fastest_ok["wall_s"]) if fastest_ok else None,
+            "fastest_within_2pct": fastest_ok["name"] if fastest_ok else None, "results": results}
+    os.makedirs(outdir, exist_ok=True)
+    path = os.path.join(outdir, "speed_vs_error_multiscale.json")
+    with open(path + ".tmp", "w") as f:
+        json.dump(data, f, indent=1)
+    os.replace(path + ".tmp", path)
+    report(data, outdir)
+    print(f"wrote {path} ({time.time() - t0:.0f} s)")
+
+
+def report(data, outdir):
+    rows = [r for r in data["results"] if r["knob"] != "truth"]
+    # the front is over the numerical knobs of complete runs (cell size changes the packings)
+    numeric = [r for r in rows if r["knob"] != "particles_per_cell" and r["completed"]]
+    pts = [(r["wall_s"], max(r["peak_error"], 1e-4)) for r in numeric]
+    front = set(numeric[i]["name"] for i in pareto(pts))
+    front_l2 = set(numeric[i]["name"] for i in pareto([(r["wall_s"], max(r["l2_error"], 1e-4)) for r in numeric]))
+    fig, ax = plt.subplots(figsize=(6.8, 4.8))
+    knobs = sorted({r["knob"] for r in rows})
+    markers = dict(zip(knobs, "osD^v<>phH*X"))
+    for k in knobs:
+        ks = [r for r in rows if r["knob"] == k]
+        ax.scatter([r["wall_s"] for r in ks], [max(r["peak_error"], 1e-4) for r in ks], marker=markers[k],
+                   label=k, s=90 if k == "default" else 30)
+        for r in ks:
+            label = r["value"] + ("" if r["completed"] else " (stopped)")
+            if label:
+                ax.annotate(label, (r["wall_s"], max(r["peak_error"], 1e-4)), fontsize=7, xytext=(3, 3),
+                            textcoords="offset points")
+    fr = sorted((r for r in numeric if r["name"] in front), key=lambda r: r["wall_s"])
+    ax.plot([r["wall_s"] for r in fr], [max(r["peak_error"], 1e-4) for r in fr], "k--", lw=0.8, label="Pareto front")
+    ax.axhline(0.02, color="grey", lw=0.6, ls=":")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time of the run [s] (one rank)")
+    ax.set_ylabel("relative error of the peak deviator [-]")
+    ax.set_title("wet biaxial (8 DEM cells): speed against error")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(os.path.join(outdir, "speed_vs_error_multiscale.png"), dpi=120)
+    by = {r["name"]: r for r in data["results"]}
+    md = ["# Speed against error: the multiscale wet biaxial", "", data["problem"] + ".", "",
+          "Error: " + data["error_definition"] + ". wall_s: one run on one rank, two runs side by side on this "
+          "shared 2-core machine (ratios within the campaign are what counts). Each knob is changed alone from "
+          "the example's default; the truth refines the default further (benchmarks/speed_vs_error/multiscale.py).",
+          "", f"Truth: peak deviator {data['truth_peak_deviator_Pa']:.1f} Pa, {by['truth']['wall_s']:.0f} s. "
+          f"Default: peak {by['default']['peak_deviator_Pa']:.1f} Pa ({100 * by['default']['peak_error']:.2f} %, "
+          f"L2 {100 * by['default']['l2_error']:.2f} %), {by['default']['wall_s']:.0f} s, "
+          f"{'on' if 'default' in front else 'not on'} the Pareto front of the peak error, "
+          f"{'on' if 'default' in front_l2 else 'not on'} that of the L2 error.", ""]
+    n = by["naive_3000"]
+    md += [f"Naive scheme (every point runs DEM in every Newton iteration, a fixed 3000 relaxation steps, the "
+           f"default's fidelity otherwise): {n['wall_s']:.0f} s, peak error {100 * n['peak_error']:.1f} %"
+           + ("." if n["completed"] else f", and it stopped at an axial strain of {n['final_axial_strain']:g} "
+              "(its step fell below the minimum) instead of 0.02.")]
+    if data["fastest_within_2pct"]:
+        f = by[data["fastest_within_2pct"]]
+        md += [f"Fastest complete setting within 2 % of the truth's peak: {f['name']}, {f['wall_s']:.1f} s, "
+               f"{data['speedup_at_2pct_over_naive']:.1f}x less wall time than the naive scheme"
+               + ("." if n["completed"] else " took to where it stopped (a lower bound of the speed-up).")]
+    md += ["", "![pareto](speed_vs_error_multiscale.png)", "",
+           "| setting | knob | value | wall_s | peak error | L2 error | peak q [Pa] | steps | cut-backs | Newton its | complete | front (peak) | front (L2) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in data["results"]:
+        md.append(f"| {r['name']} | {r['knob']} | {r['value']} | {r['wall_s']:.1f} | {r['peak_error']:.4f} | "
+                  f"{r['l2_error']:.4f} | {r['peak_deviator_Pa']:.1f} | {r['steps']} | {r['cutbacks']} | "
+                  f"{r['newton_iterations']} | {'yes' if r['completed'] else 'no (' + format(r['final_axial_strain'], '.4f') + ')'} | "
+                  f"{'yes' if r['name'] in front else ''} | {'yes' if r['name'] in front_l2 else ''} |")
+    tmp = os.path.join(outdir, "speed_vs_error_multiscale.md.tmp")
+    with open(tmp, "w") as fh:
+        fh.write("\n".join(md) + "\n")
+    os.replace(tmp, os.path.join(outdir, "speed_vs_error_multiscale.md"))
+
+
+if __name__ == "__main__":
+    main()

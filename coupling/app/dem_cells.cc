@@ -164,14 +164,16 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
       c.compute_stiffness = false; // strain-driven from now on: no servo
       cells->library.push_back(std::move(c));
     }
-  dem::Stage &wet = cells->wet_stage;
-  wet.kind  = dem::StageKind::water;
-  wet.relax = prepare.relax;
-  wet.local_damping = prepare.local_damping;
+  // The factory sets the water content (a water stage) or makes it a relaxation, and the
+  // isotropic target pressure of each point.
+  dem::Stage &initial = cells->initial_stage;
+  initial.kind  = dem::StageKind::water;
+  initial.relax = prepare.relax;
+  initial.local_damping = prepare.local_damping;
   for (int a = 0; a < 3; ++a)
     {
-      wet.control.stress_driven[a] = true;
-      wet.control.target_stress[a] = -cells->preparation_pressure;
+      initial.control.stress_driven[a] = true;
+      initial.control.target_stress[a] = -cells->preparation_pressure;
     }
   cells->settings = settings;
   return cells;
@@ -239,7 +241,7 @@ dem_material_factory(std::shared_ptr<DemCells> cells)
         c.compute_stiffness = true;
         dem::Program program;
         program.progress = false;
-        dem::Stage s = cells->wet_stage;
+        dem::Stage s = cells->initial_stage;
         if (w > 0.0)
           s.water_content = w;
         else

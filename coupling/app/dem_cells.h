@@ -41,7 +41,7 @@ struct DemCells
   /// Bulk density of the library's packings, grain density times solid fraction (their mean)
   /// [kg/m^3]: the weight of a DEM soil.
   double bulk_density() const;
-  dem::Stage  wet_stage;                      ///< how a cell is wetted at creation
+  dem::Stage  initial_stage;                  ///< brings a cell to its initial state (water, pressure)
   /// Cells brought to (packing, water content, pressure), reused by points that share them.
   std::map<std::tuple<std::size_t, double, double>, dem::PeriodicCell> initial_states;
   std::shared_ptr<dealii::FunctionParser<3>> water; ///< the parsed expression (serial use per rank)

@@ -3,10 +3,10 @@
 (examples/bvp/biaxial_wet.prm: 8 DEM cells of 200 grains at w = 1 %, 300 Pa, axial strain 2 %).
 
 Every setting is one `meniscus bvp` run (one rank) of that file with one knob changed from the
-example's own settings (DEFAULT below: the sweep is around the default, which is the
-refinement level chosen for the example). The truth is the default with the costliest DEM
+example's own settings (the sweep is around the default, which is the refinement level
+chosen for the example). The truth is the default with the costliest DEM
 knobs refined further (TRUTH); the refinement study is the sequence PREVIOUS (the main job's
-settings until 6460bda) -> DEFAULT -> TRUTH and the knobs' own sweeps. The same packings are
+settings until 6460bda) -> the default -> TRUTH and the knobs' own sweeps. The same packings are
 used everywhere (the cells' seeds do not change), except for the particles-per-cell knob, whose
 packings differ and whose error includes that sampling.
 Error: the relative error of the peak deviator (error), and the relative L2 of the deviator
@@ -40,18 +40,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 BASE = "examples/bvp/biaxial_wet.prm"
-# The example's own settings (its defaults) for the knobs swept here, for the record.
-DEFAULT = {
-    ("DEM cells", "inertial number"): "2.5e-3",
-    ("DEM cells", "relax stress tolerance"): "3e-3",
-    ("DEM cells", "maximum relax steps"): "3000",
-    ("DEM cells/Numerics", "time step factor"): "0.1",
-    ("DEM cells", "tangent"): "scaled-network",
-    ("DEM cells", "reuse unchanged increment"): "true",
-    ("DEM cells", "tangent answer tolerance"): "0",
-    ("Newton", "relative tolerance"): "2e-3",
-    ("Load stepping", "maximum step"): "0.1",
-}
 # The truth: the default with the two costliest DEM knobs halved (inertial number) and divided
 # by three (relaxation tolerance) again; the default's distance to it is the default's error.
 TRUTH = {

@@ -228,8 +228,8 @@ struct MaterialParameters
                  "set up in subsection 'DEM cells'.");
     app::declare(prm, "density", "2000", Double(0.0),
                  "Mass density rho [kg/m^3] (body force rho g; footing and vertical cut). material = "
-                 "dem: 0 there, it is not an input (a vertical cut weighs its cells' own bulk "
-                 "density; a footing layer is weightless).");
+                 "dem: 0 there, it is not an input (a DEM soil weighs its cells' own bulk density; "
+                 "Problem/gravity = 0 makes a footing layer weightless).");
     app::declare(prm, "Young's modulus", "2e7", Double(1.0), "E [Pa].");
     app::declare(prm, "Poisson's ratio", "0.3", Double(-0.999, 0.499), "nu [-].");
     app::declare(prm, "cohesion", "1e4", Double(0.0), "Initial cohesion c0 [Pa] (drucker-prager).");
@@ -291,6 +291,23 @@ struct MaterialParameters
 /// The one place where the material of every quadrature point is chosen. A DEM material point
 /// plugs in here as another branch returning a factory (it may ignore the position or use it to
 /// seed its packing).
+/// A DEM soil weighs its cells' own bulk density rho_b (grain density times solid fraction), so
+/// the Material 'density' is not an input and must be 0. Its cells start in the geostatic state
+/// of level ground under a surcharge q, p(y) = q + rho_b g (top - y), with an earth-pressure
+/// coefficient of 1 (the cells' isotropic preparation); with g = 0 that is p = q everywhere.
+/// Returns rho_b; the body force, held or multiplied, is the problem's.
+double start_dem_soil_geostatic(const MaterialParameters &m, const std::string &type, double q, double g, double top)
+{
+  const double rho_b = m.dem_cells->bulk_density();
+  if (m.density > 0.0)
+    throw dem::InputError("subsection 'Material': density = " + MaterialParameters::prm_value(m.density) +
+                          " kg/m^3 with material = dem and type = " + type + "; allowed: 0 (a DEM soil weighs "
+                          "its cells' own bulk density, here " + MaterialParameters::prm_value(rho_b) +
+                          " kg/m^3; subsection 'Problem': gravity = 0 for a weightless soil)");
+  m.dem_cells->initial_pressure = [=](const dealii::Point<3> &x) { return q + rho_b * g * (top - x[1]); };
+  return rho_b;
+}
+
 template <int dim>
 fem::MaterialFactory<dim> material_factory(const MaterialParameters &m)
 {
@@ -558,16 +575,10 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       // start and the cells begin in the geostatic state p(y) = q + rho_b g (D - y) (earth
       // pressure coefficient 1), in equilibrium with the weight, q and the rollers; g = 0 gives a
       // weightless layer at p = q.
-      const double rho_b = material.dem_cells->bulk_density();
-      if (material.density > 0.0)
-        throw dem::InputError("subsection 'Material': density = " + MaterialParameters::prm_value(material.density) +
-                              " kg/m^3 with material = dem and type = footing; allowed: 0 (a DEM layer weighs its "
-                              "cells' own bulk density, here " + MaterialParameters::prm_value(rho_b) +
-                              " kg/m^3; subsection 'Problem': gravity = 0 for a weightless layer)");
-      if (problem_prm.gravity > 0.0)
+      const double q = material.dem_cells->preparation_pressure, g = problem_prm.gravity;
+      const double rho_b = start_dem_soil_geostatic(material, problem_prm.type, q, g, footing.depth);
+      if (g > 0.0)
         {
-          const double q = material.dem_cells->preparation_pressure, g = problem_prm.gravity, D = footing.depth;
-          material.dem_cells->initial_pressure = [=](const dealii::Point<3> &x) { return q + rho_b * g * (D - x[1]); };
           footing.density = rho_b;
           bvp.body_force  = [=](const dealii::Point<dim> &, double) {
             dealii::Tensor<1, dim> f;
@@ -575,8 +586,7 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
             return f;
           };
         }
-      const double q      = material.dem_cells->preparation_pressure;
-      double       pushed = std::numeric_limits<double>::infinity();
+      double pushed = std::numeric_limits<double>::infinity();
       for (const auto &c : bvp.displacements)
         if (c.boundary == fem::boundary::footing)
           pushed = std::min(pushed, c.active_after);
@@ -594,18 +604,13 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       // rho_b g (H - y) is in equilibrium with the weight, the surcharge q on top, the supports,
       // and a support p(y) on the face x = 0 from the soil that is to be excavated. s in [0, 1]
       // removes that support at the real weight; s > 1 multiplies gravity by s.
-      const double rho_b = material.dem_cells->bulk_density();
-      if (material.density > 0.0)
-        throw dem::InputError("subsection 'Material': density = " + MaterialParameters::prm_value(material.density) +
-                              " kg/m^3 with material = dem and type = vertical-cut; allowed: 0 (a DEM soil weighs "
-                              "its cells' own bulk density, here " + MaterialParameters::prm_value(rho_b) + " kg/m^3)");
       if (!(cut.surcharge > 0.0))
         throw dem::InputError("subsection 'Vertical cut': surcharge = " + MaterialParameters::prm_value(cut.surcharge) +
                               " Pa with material = dem; allowed: > 0 (the shallowest cells need a confining pressure)");
-      cut.density = rho_b;
       const double q = cut.surcharge, g = problem_prm.gravity, H = cut.height;
-      const auto   geostatic = [=](double y) { return q + rho_b * g * (H - y); };
-      material.dem_cells->initial_pressure = [geostatic](const dealii::Point<3> &x) { return geostatic(x[1]); };
+      const double rho_b = start_dem_soil_geostatic(material, problem_prm.type, q, g, H);
+      cut.density        = rho_b;
+      const auto geostatic = material.dem_cells->initial_pressure;
       using Normal = dealii::Tensor<1, dim>;
       bvp.body_force = [=](const dealii::Point<dim> &, double s) {
         Normal f;
@@ -613,7 +618,7 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
         return f;
       };
       bvp.tractions.push_back({fem::boundary::left, [geostatic](const dealii::Point<dim> &x, const Normal &n, double s) {
-                                 return Normal(-(1.0 - std::min(s, 1.0)) * geostatic(x[dim - 1]) * n);
+                                 return Normal(-(1.0 - std::min(s, 1.0)) * geostatic(dealii::Point<3>(x[0], x[1], 0.0)) * n);
                                }});
     }
 

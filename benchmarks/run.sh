@@ -5,12 +5,13 @@
 #   seed_table1      the seed paper's 15-run shear-box campaign (+ periodic cell); --quick: small
 #   speed_vs_error   every fidelity knob of the cell test against its error, Pareto charts, report
 #   speed_vs_error_multiscale   the knobs of the coupled wet biaxial (main job) against a reference
+#   speed_vs_error_skipping     step skipping on a DEM footing: thresholds against wall time
 #   biaxial_512      the multiscale comparison case (512 DEM cells, 100 load steps) on 2 ranks
 # Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 name="${1:-}"
-[ -n "$name" ] || { sed -n '2,9p' "$0"; exit 2; }
+[ -n "$name" ] || { sed -n '2,10p' "$0"; exit 2; }
 shift
 scripts/setup.sh >/dev/null
 mkdir -p benchmarks/results
@@ -35,5 +36,7 @@ case "$name" in
     /usr/bin/python3 benchmarks/biaxial_512/make_json.py "$out" "$wall" benchmarks/results/biaxial_512.json "$prm" ;;
   speed_vs_error_multiscale)
     /usr/bin/python3 benchmarks/speed_vs_error/multiscale.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
-  *) echo "unknown benchmark '$name'"; sed -n '2,9p' "$0"; exit 2 ;;
+  speed_vs_error_skipping)
+    /usr/bin/python3 benchmarks/speed_vs_error/skipping.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
+  *) echo "unknown benchmark '$name'"; sed -n '2,10p' "$0"; exit 2 ;;
 esac

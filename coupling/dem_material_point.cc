@@ -1,6 +1,7 @@
 #include "coupling/dem_material_point.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "dem/packing.h"
 
@@ -46,16 +47,53 @@ DemMaterialPoint::DemMaterialPoint(std::shared_ptr<const DemPointSettings> setti
   // The committed response describes the state as given: its stress and network tangent.
   committed_response_.stress  = 0.5 * (committed_.stress() + committed_.stress().transpose());
   committed_response_.tangent = dem::network_stiffness(committed_);
+  cell_response_              = committed_response_;
 }
 
 namespace
 {
-double largest_strain_difference(const dem::Mat3 &a, const dem::Mat3 &b)
+double largest_strain(const dem::Mat3 &d)
 {
-  const dem::Mat3 d = a - b;
   return (0.5 * (d + d.transpose())).cwiseAbs().maxCoeff();
 }
+
+/// sigma + C : sym(d). The Voigt tangent acts on tensor shear strains (dem/homogenization.h),
+/// so the shear components enter as they are, not doubled.
+dem::Mat3 plus_tangent(const dem::HomogenizedResponse &r, const dem::Mat3 &d)
+{
+  const dem::Mat3 de = 0.5 * (d + d.transpose());
+  Eigen::Matrix<double, 6, 1> e;
+  for (int p = 0; p < 6; ++p)
+    e[p] = de(dem::voigt_i[p], dem::voigt_j[p]);
+  const Eigen::Matrix<double, 6, 1> ds = r.tangent * e;
+  dem::Mat3 s = r.stress;
+  for (int p = 0; p < 6; ++p)
+    {
+      s(dem::voigt_i[p], dem::voigt_j[p]) += ds[p];
+      if (p >= 3)
+        s(dem::voigt_j[p], dem::voigt_i[p]) += ds[p];
+    }
+  return s;
+}
 } // namespace
+
+dem::Mat3 DemMaterialPoint::from_cell(const dem::Mat3 &h) const
+{
+  return h + pending_ + h * pending_;
+}
+
+dem::Mat3 DemMaterialPoint::tangent_prediction(const dem::Mat3 &G) const
+{
+  return plus_tangent(cell_response_, G);
+}
+
+bool DemMaterialPoint::may_skip(const dem::Mat3 &G) const
+{
+  const DemPointSettings &s = *settings_;
+  const double e = largest_strain(G);
+  return s.skip_strain_tolerance > 0.0 && skipped_in_a_row_ < s.max_skipped_steps && !cell_response_.fallback &&
+         e <= s.skip_strain_tolerance && indicator_rate_ * e <= s.skip_error_tolerance;
+}
 
 void DemMaterialPoint::set_trial_without_dem(const dem::HomogenizedResponse &response, double alpha,
                                              const dem::Mat3 &h, bool is_committed, bool approximate)
@@ -66,6 +104,7 @@ void DemMaterialPoint::set_trial_without_dem(const dem::HomogenizedResponse &res
   trial_ok_           = true;
   trial_is_committed_ = is_committed;
   trial_approximate_  = approximate;
+  trial_skipped_      = false;
   trial_time_         = time_;
 }
 
@@ -126,24 +165,25 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       ++dem_update_stats().reused;
       return answer();
     }
-  if (settings_->tangent_answer_tolerance > 0.0 && !exact_only_ && exact_is_current &&
-      largest_strain_difference(h, exact_H_) <= settings_->tangent_answer_tolerance)
+  const dem::Mat3 G = from_cell(h);
+  if (!water_changes && may_skip(G))
     {
-      // sigma_a + C_a : sym(H - H_a), Voigt with tensor shear strains counted twice.
-      const dem::Mat3 d  = h - exact_H_;
-      const dem::Mat3 de = 0.5 * (d + d.transpose());
-      Eigen::Matrix<double, 6, 1> e;
-      for (int p = 0; p < 6; ++p)
-        e[p] = de(dem::voigt_i[p], dem::voigt_j[p]) * (p < 3 ? 1.0 : 2.0);
-      const Eigen::Matrix<double, 6, 1> ds = exact_response_.tangent * e;
+      dem::HomogenizedResponse r = cell_response_;
+      r.stress      = tangent_prediction(G);
+      r.steps       = 0;
+      r.relax_steps = 0;
+      set_trial_without_dem(r, committed_alpha_, h, false, false);
+      trial_skipped_ = true;
+      trial_wall_    = 0.0;
+      ++dem_update_stats().skipping_answers;
+      return answer();
+    }
+  if (settings_->tangent_answer_tolerance > 0.0 && !exact_only_ && exact_is_current &&
+      largest_strain(h - exact_H_) <= settings_->tangent_answer_tolerance)
+    {
       dem::HomogenizedResponse r = exact_response_;
-      for (int p = 0; p < 6; ++p)
-        {
-          r.stress(dem::voigt_i[p], dem::voigt_j[p]) += ds[p];
-          if (p >= 3)
-            r.stress(dem::voigt_j[p], dem::voigt_i[p]) += ds[p];
-        }
-      r.steps = 0;
+      r.stress = plus_tangent(exact_response_, h - exact_H_);
+      r.steps  = 0;
       set_trial_without_dem(r, exact_alpha_, h, false, true);
       ++n_tangent_answers_;
       ++dem_update_stats().tangent_answers;
@@ -152,7 +192,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
 
   const auto t0 = std::chrono::steady_clock::now();
   trial_ = trial_start(w_target);
-  trial_response_ = dem::apply_increment(trial_, h, settings_->homogenization);
+  trial_response_ = dem::apply_increment(trial_, G, settings_->homogenization);
   if (settings_->tangent == TangentKind::perturbation && !trial_response_.fallback)
     {
       // Column q of the tangent: stress change of the committed cell under H + e_q, where e_q
@@ -165,7 +205,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
           e(i, j) += 0.5 * settings_->perturbation;
           e(j, i) += 0.5 * settings_->perturbation;
           dem::PeriodicCell probe = trial_start(w_target);
-          const auto r = dem::apply_increment(probe, h + e, settings_->homogenization);
+          const auto r = dem::apply_increment(probe, G + e, settings_->homogenization);
           const dem::Mat3 ds = r.stress - trial_response_.stress;
           for (int p = 0; p < 6; ++p)
             C(p, q) = ds(dem::voigt_i[p], dem::voigt_j[p]) / (settings_->perturbation * (q < 3 ? 1.0 : 0.5));
@@ -175,13 +215,13 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
   trial_alpha_ = committed_alpha_;
   if (settings_->tangent == TangentKind::scaled_network && !trial_response_.fallback)
     {
-      const dem::Mat3 de = 0.5 * (h + h.transpose());
+      const dem::Mat3 de = 0.5 * (G + G.transpose());
       Eigen::Matrix<double, 6, 1> e, ds;
       for (int p = 0; p < 6; ++p)
         {
           e[p]  = de(dem::voigt_i[p], dem::voigt_j[p]);
           ds[p] = trial_response_.stress(dem::voigt_i[p], dem::voigt_j[p]) -
-                  committed_response_.stress(dem::voigt_i[p], dem::voigt_j[p]);
+                  cell_response_.stress(dem::voigt_i[p], dem::voigt_j[p]);
         }
       // energy products with shear counted twice (tensor double contraction)
       const Eigen::Matrix<double, 6, 1> w = (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 2, 2, 2).finished();
@@ -195,6 +235,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
   trial_ok_           = true;
   trial_is_committed_ = false;
   trial_approximate_  = false;
+  trial_skipped_      = false;
   trial_H_            = h;
   trial_time_         = time_;
   trial_wall_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -226,8 +267,40 @@ void DemMaterialPoint::commit()
   trial_ok_ = false;
   if (trial_is_committed_)
     return; // the zero increment reused the committed state
+  const dem::Mat3 G = from_cell(trial_H_);
+  if (trial_skipped_)
+    {
+      // The cell stays where it was; the next DEM run drives it through all of G.
+      pending_            = G;
+      committed_response_ = trial_response_;
+      committed_wall_     = 0.0;
+      ++skipped_in_a_row_;
+      ++n_skipped_steps_;
+      ++dem_update_stats().skipped_steps;
+      return;
+    }
+  // Symmetric parts: the stress the FEM receives (the Love-Weber sum of a sliding packing
+  // is not exactly symmetric).
+  const auto sym = [](const dem::Mat3 &m) -> dem::Mat3 { return 0.5 * (m + m.transpose()); };
+  const dem::Mat3 sigma = sym(trial_response_.stress);
+  indicator_ = (sigma - sym(tangent_prediction(G))).norm() / std::max(sigma.norm(), 1.0);
+  // The miss of a linear prediction grows with the strain it spans: per unit strain, it
+  // estimates the error of answering a strain e from the tangent as indicator_rate_ * e.
+  indicator_rate_ = indicator_ / std::max(largest_strain(G), 1e-12);
+  if (skipped_in_a_row_ > 0)
+    {
+      ++dem_update_stats().rechecks;
+      // A forced re-check spans the skipped strain and one step's: its miss bounds what the
+      // skipped answers missed. A re-check because the strain or the estimate grew spans a
+      // step that was not going to be skipped, so its miss says nothing about them.
+      if (skipped_in_a_row_ >= settings_->max_skipped_steps)
+        dem_update_stats().recheck_errors.push_back(indicator_);
+    }
+  skipped_in_a_row_   = 0;
+  pending_.setZero();
   committed_          = std::move(trial_);
   committed_response_ = trial_response_;
+  cell_response_      = trial_response_;
   committed_wall_     = trial_wall_;
   committed_alpha_    = trial_alpha_;
 }
@@ -244,6 +317,29 @@ fem::SymmetricTensor<2, 3> DemMaterialPoint::stress() const
   return to_symmetric_tensor(last_response().stress);
 }
 
+namespace
+{
+void pack_response(std::vector<char> &buffer, const dem::HomogenizedResponse &r)
+{
+  fem::pack_value(buffer, r.stress);
+  fem::pack_value(buffer, r.tangent);
+  fem::pack_value(buffer, r.fallback);
+  fem::pack_value(buffer, r.steps);
+  fem::pack_value(buffer, r.relax_steps);
+  fem::pack_value(buffer, r.relaxed);
+}
+
+void unpack_response(const std::vector<char> &buffer, std::size_t &position, dem::HomogenizedResponse &r)
+{
+  fem::unpack_value(buffer, position, r.stress);
+  fem::unpack_value(buffer, position, r.tangent);
+  fem::unpack_value(buffer, position, r.fallback);
+  fem::unpack_value(buffer, position, r.steps);
+  fem::unpack_value(buffer, position, r.relax_steps);
+  fem::unpack_value(buffer, position, r.relaxed);
+}
+} // namespace
+
 void DemMaterialPoint::pack(std::vector<char> &buffer) const
 {
   const std::string s = committed_.serialize();
@@ -254,12 +350,14 @@ void DemMaterialPoint::pack(std::vector<char> &buffer) const
   // and the counters keep the output fields continuous.
   // The committed answer itself (stress, tangent as returned, i.e. scaled or fallback): the
   // first assembly of the next step reuses it, so a restored point must hold the same bits.
-  fem::pack_value(buffer, committed_response_.stress);
-  fem::pack_value(buffer, committed_response_.tangent);
-  fem::pack_value(buffer, committed_response_.fallback);
-  fem::pack_value(buffer, committed_response_.steps);
-  fem::pack_value(buffer, committed_response_.relax_steps);
-  fem::pack_value(buffer, committed_response_.relaxed);
+  pack_response(buffer, committed_response_);
+  // Step skipping: the cell's own answer (base of the skipped answers) and what was skipped.
+  pack_response(buffer, cell_response_);
+  fem::pack_value(buffer, pending_);
+  fem::pack_value(buffer, skipped_in_a_row_);
+  fem::pack_value(buffer, indicator_);
+  fem::pack_value(buffer, indicator_rate_);
+  fem::pack_value(buffer, n_skipped_steps_);
   fem::pack_value(buffer, committed_wall_);
   fem::pack_value(buffer, committed_cost_);
   fem::pack_value(buffer, n_dem_runs_);
@@ -276,12 +374,13 @@ void DemMaterialPoint::unpack(const std::vector<char> &buffer, std::size_t &posi
   committed_.deserialize(std::string(buffer.begin() + position, buffer.begin() + position + n), "checkpoint");
   position += n;
   fem::unpack_value(buffer, position, committed_alpha_);
-  fem::unpack_value(buffer, position, committed_response_.stress);
-  fem::unpack_value(buffer, position, committed_response_.tangent);
-  fem::unpack_value(buffer, position, committed_response_.fallback);
-  fem::unpack_value(buffer, position, committed_response_.steps);
-  fem::unpack_value(buffer, position, committed_response_.relax_steps);
-  fem::unpack_value(buffer, position, committed_response_.relaxed);
+  unpack_response(buffer, position, committed_response_);
+  unpack_response(buffer, position, cell_response_);
+  fem::unpack_value(buffer, position, pending_);
+  fem::unpack_value(buffer, position, skipped_in_a_row_);
+  fem::unpack_value(buffer, position, indicator_);
+  fem::unpack_value(buffer, position, indicator_rate_);
+  fem::unpack_value(buffer, position, n_skipped_steps_);
   fem::unpack_value(buffer, position, committed_wall_);
   fem::unpack_value(buffer, position, committed_cost_);
   fem::unpack_value(buffer, position, n_dem_runs_);
@@ -302,7 +401,7 @@ std::vector<std::string> DemMaterialPoint::field_names() const
   return {"solid_fraction [-]", "coordination [-]", "liquid_bonds_per_grain [-]", "n_bridges [-]",
           "capillary_share_of_p [-]", "fabric_anisotropy [-]", "dem_steps [-]", "update_wall_time [s]",
           "fallback_tangent [-]", "dem_runs [-]", "reused_answers [-]", "tangent_answers [-]",
-          "step_dem_wall_time [s]", "water_content [-]"};
+          "step_dem_wall_time [s]", "water_content [-]", "skipped_steps [-]", "tangent_error_indicator [-]"};
 }
 
 std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, const dem::HomogenizedResponse &r,
@@ -313,12 +412,14 @@ std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, cons
   return {c.solid_fraction(), 2.0 * c.n_contacts() / n, 2.0 * c.n_bridges() / n, double(c.n_bridges()),
           std::abs(p) > 0 ? dem::mean_pressure(c.stress_capillary()) / p : 0.0, dem::fabric_anisotropy(c),
           double(r.steps), wall, r.fallback ? 1.0 : 0.0, n_dem_runs_, n_reused_, n_tangent_answers_,
-          committed_cost_, c.water.content};
+          committed_cost_, c.water.content, n_skipped_steps_,
+          std::isfinite(indicator_) ? indicator_ : -1.0};
 }
 
 std::vector<double> DemMaterialPoint::field_values() const
 {
-  return trial_ok_ && !trial_is_committed_ ? fields_of(trial_, trial_response_, trial_wall_)
+  // A skipped trial has no cell of its own: the committed cell describes its structure.
+  return trial_ok_ && !trial_is_committed_ && !trial_skipped_ ? fields_of(trial_, trial_response_, trial_wall_)
                                            : fields_of(committed_, committed_response_, committed_wall_);
 }
 

@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <functional>
+#include <limits>
 #include <memory>
 
 #include "dem/homogenization.h"
@@ -42,6 +43,26 @@ struct DemPointSettings
   /// re-assembled with exact updates only, and commits only if it is still converged, so every
   /// committed state is a DEM state.
   double tangent_answer_tolerance = 0.0;
+  /// Step skipping, an approximation across load steps (default 0: off). A point may answer a
+  /// whole load step from the tangent of its last DEM state, sigma_d + C_d : sym(G), where G is
+  /// the displacement gradient accumulated since that state and e the largest |component| of
+  /// sym(G), when
+  ///  - e is at most this strain [-] (a small increment),
+  ///  - the estimated error r e is at most `skip_error_tolerance`, and
+  ///  - fewer than `max_skipped_steps` steps in a row were skipped (the forced re-check).
+  /// The error indicator of a DEM answer is |sigma - (sigma_d + C_d : sym(G))| / max(|sigma|,
+  /// 1 Pa) (Frobenius norms): how far the tangent missed the step the DEM has just run; r is
+  /// that miss per unit strain of the step. An elastic cell (no sliding, no bridge formed or
+  /// broken) has a small r, a sliding one a large r: the indicator measures it directly instead
+  /// of counting sliding contacts. It also holds the cell's relaxation noise, which makes r
+  /// conservative for steps much smaller than the last DEM step.
+  /// A skipped step is committed (the cell itself is not advanced: the next DEM run drives it
+  /// through all of G, so the skipped strain is never lost); the indicator at a forced re-check
+  /// spans the skipped strain and one step more, which bounds what the skipped answers missed,
+  /// and is reported.
+  double skip_strain_tolerance = 0.0;
+  double skip_error_tolerance  = 0.01; ///< [-], see skip_strain_tolerance
+  int    max_skipped_steps     = 4;    ///< consecutive skipped load steps before a DEM re-check
 };
 
 class DemMaterialPoint : public fem::MaterialPoint
@@ -61,6 +82,7 @@ public:
   /// Measured wall time [s] of the DEM runs of this point during the last converged load step
   /// (including the Newton iterations that were not accepted); 0 before the first one.
   double cost() const override;
+  /// Only the in-step tangent answers; a skipped step (see DemPointSettings) is committed.
   bool approximate() const override { return trial_ok_ && trial_approximate_; }
   void set_exact(bool exact) override { exact_only_ = exact; }
   void set_time(double t) override { time_ = t; }
@@ -78,6 +100,13 @@ private:
   void set_trial_without_dem(const dem::HomogenizedResponse &response, double alpha, const dem::Mat3 &h,
                              bool is_committed, bool approximate);
 
+  /// Displacement gradient from the committed cell to the configuration after increment h of
+  /// this step: (I + h)(I + P) - I, with P the strain of skipped steps.
+  dem::Mat3 from_cell(const dem::Mat3 &h) const;
+  /// sigma_d + C_d : sym(G): the answer of the committed cell's tangent to G.
+  dem::Mat3 tangent_prediction(const dem::Mat3 &G) const;
+  bool may_skip(const dem::Mat3 &G) const;
+
   /// Water content the trial state must have at time_ [-].
   double target_water_content() const;
   /// The committed cell as the start of a trial, with water content w (the bridges rescaled at
@@ -91,7 +120,18 @@ private:
   /// own time (the water content may differ at another).
   double                    trial_time_ = 0.0, exact_time_ = 0.0;
   dem::PeriodicCell         committed_, trial_;
-  dem::HomogenizedResponse  committed_response_, trial_response_;
+  /// committed_response_ is the answer at the committed configuration; cell_response_ is the
+  /// DEM answer of the committed cell, which differ when steps were skipped (pending_ != 0).
+  dem::HomogenizedResponse  committed_response_, trial_response_, cell_response_;
+  /// Displacement gradient of the skipped steps since the committed cell's state [-].
+  dem::Mat3                 pending_ = dem::Mat3::Zero();
+  int                       skipped_in_a_row_ = 0;
+  /// Error indicator of the last committed DEM answer (infinite before the first one); whether
+  /// the trial skips its step (no DEM run).
+  double                    indicator_ = std::numeric_limits<double>::infinity();
+  /// indicator_ per unit strain of its step [-] (infinite before the first DEM answer).
+  double                    indicator_rate_ = std::numeric_limits<double>::infinity();
+  bool                      trial_skipped_ = false;
   bool                      trial_ok_ = false;
   /// Secant ratio alpha = (d sigma : d eps) / (d eps : C : d eps) of the last update: the
   /// network stiffness C is the affine, unrelaxed response; relaxation and sliding make the
@@ -114,7 +154,7 @@ private:
   /// DEM wall time accumulated since the last commit, and that of the last converged step [s].
   double                    step_dem_wall_ = 0.0, committed_cost_ = 0.0;
   /// Per-point counts since the start (output fields): DEM runs, reused, tangent answers.
-  double                    n_dem_runs_ = 0, n_reused_ = 0, n_tangent_answers_ = 0;
+  double                    n_dem_runs_ = 0, n_reused_ = 0, n_tangent_answers_ = 0, n_skipped_steps_ = 0;
 };
 
 /// Cost record of every DEM update on this process (serial per rank): wall time [s] and DEM
@@ -125,6 +165,11 @@ struct DemUpdateStats
   std::vector<double> steps;
   std::int64_t reused = 0;          ///< updates answered by reuse (no DEM run, exact)
   std::int64_t tangent_answers = 0; ///< updates answered from the tangent (approximate)
+  std::int64_t skipping_answers = 0; ///< updates answered by step skipping
+  std::int64_t skipped_steps = 0;    ///< committed point-steps that ran no DEM (skipped)
+  std::int64_t rechecks = 0;         ///< committed DEM answers that followed skipped steps
+  /// Error indicator of each forced re-check (after 'maximum skipped steps' skipped steps).
+  std::vector<double> recheck_errors;
 };
 DemUpdateStats &dem_update_stats();
 

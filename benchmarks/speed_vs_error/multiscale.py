@@ -83,9 +83,9 @@ KNOBS = {
 }
 
 
-def prm_text(outdir, overrides):
+def prm_text(outdir, overrides, base=BASE):
     """The base file, then the overrides appended (a later 'set' of an entry wins)."""
-    text = open(BASE).read()
+    text = open(base).read()
     extra = {("", "output directory"): outdir, ("Output", "vtu interval"): "0", ("Output", "verbose"): "false"}
     extra.update(overrides)
     for (section, entry), value in extra.items():
@@ -94,11 +94,12 @@ def prm_text(outdir, overrides):
     return text
 
 
-def run(meniscus, work, name, overrides):
-    """One bvp run (skipped if WORK already holds its complete results: re-analysis)."""
+def run_bvp(meniscus, work, name, overrides, base=BASE):
+    """One bvp run of BASE with the overrides, in WORK/NAME (skipped if WORK already holds its
+    complete results for the same parameter file: re-analysis). Returns (summary, history rows)."""
     out = os.path.join(work, name)
     prm = out + ".prm"
-    text = prm_text(out, overrides)
+    text = prm_text(out, overrides, base)
     summary_file = os.path.join(out, "summary.json")
     if not (os.path.exists(summary_file) and os.path.exists(prm) and open(prm).read() == text):
         with open(prm, "w") as f:
@@ -106,9 +107,12 @@ def run(meniscus, work, name, overrides):
         p = subprocess.run([meniscus, "bvp", prm], capture_output=True, text=True)
         if p.returncode != 0:
             raise RuntimeError(f"{name}: meniscus bvp failed ({p.returncode}):\n{p.stdout[-2000:]}{p.stderr[-2000:]}")
-    rows = list(csv.DictReader(open(os.path.join(out, "history.csv"))))
+    return json.load(open(summary_file)), list(csv.DictReader(open(os.path.join(out, "history.csv"))))
+
+
+def run(meniscus, work, name, overrides):
+    summary, rows = run_bvp(meniscus, work, name, overrides)
     curve = [(float(r["axial_strain [-]"]), float(r["deviator_stress [Pa]"])) for r in rows]
-    summary = json.load(open(summary_file))
     results = summary["results"]
     return {"name": name, "wall_s": summary["wall_time_s"], "curve": curve, "completed": bool(results["completed"]),
             "newton_iterations": results["newton_iterations"], "steps": results["steps"],

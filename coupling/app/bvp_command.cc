@@ -977,6 +977,12 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
             n.insert(n.end(), v.begin(), v.end());
           const long reused = dealii::Utilities::MPI::sum(static_cast<long>(st.reused), MPI_COMM_WORLD);
           const long tangent_answers = dealii::Utilities::MPI::sum(static_cast<long>(st.tangent_answers), MPI_COMM_WORLD);
+          const long skipping_answers = dealii::Utilities::MPI::sum(static_cast<long>(st.skipping_answers), MPI_COMM_WORLD);
+          const long skipped_steps = dealii::Utilities::MPI::sum(static_cast<long>(st.skipped_steps), MPI_COMM_WORLD);
+          const long rechecks = dealii::Utilities::MPI::sum(static_cast<long>(st.rechecks), MPI_COMM_WORLD);
+          std::vector<double> recheck;
+          for (const auto &v : dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.recheck_errors))
+            recheck.insert(recheck.end(), v.begin(), v.end());
           double dem_total = 0;
           for (double x : w)
             dem_total += x;
@@ -991,13 +997,29 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
               };
               const double run_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
               c.set("cell_updates", static_cast<long>(w.size()));
-              c.set("material_point_updates", static_cast<long>(w.size()) + reused + tangent_answers);
+              c.set("material_point_updates", static_cast<long>(w.size()) + reused + tangent_answers + skipping_answers);
               c.set("updates_reused", static_cast<long>(reused));
               c.set("updates_answered_from_tangent", static_cast<long>(tangent_answers));
               c.set("exact_rechecks", static_cast<long>(result.exact_rechecks));
               c.set("failed_rechecks", static_cast<long>(result.failed_rechecks));
               c.set("reuse_unchanged_increment", material.dem_cells->settings->reuse_unchanged_increment);
               c.set("tangent_answer_tolerance", material.dem_cells->settings->tangent_answer_tolerance);
+              const auto &ps = *material.dem_cells->settings;
+              c.set("skip_strain_tolerance", ps.skip_strain_tolerance);
+              if (ps.skip_strain_tolerance > 0)
+                {
+                  c.set("skip_error_tolerance", ps.skip_error_tolerance);
+                  c.set("maximum_skipped_steps", static_cast<long>(ps.max_skipped_steps));
+                  c.set("updates_answered_by_skipping", skipping_answers);
+                  c.set("point_steps_skipped", skipped_steps);
+                  c.set("skip_rechecks", rechecks);
+                  c.set("skip_forced_rechecks", static_cast<long>(recheck.size()));
+                  if (!recheck.empty())
+                    {
+                      c.set("skip_forced_recheck_error_median", median(recheck));
+                      c.set("skip_forced_recheck_error_max", *std::max_element(recheck.begin(), recheck.end()));
+                    }
+                }
               c.set("wall_s_per_load_step_median", median(step_wall));
               c.set("wall_s_per_load_step_max", *std::max_element(step_wall.begin(), step_wall.end()));
               c.set("wall_s_per_newton_iteration_median", median(iteration_wall));

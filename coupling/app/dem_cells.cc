@@ -70,6 +70,23 @@ void declare_dem_cells(ParameterHandler &prm)
           "and commits only if still converged, so committed states are always DEM states. "
           "summary.json counts DEM runs, reused and tangent answers; the VTU fields dem_runs, "
           "reused_answers and tangent_answers show which Gauss points ran the DEM.");
+  declare(prm, "skip strain tolerance", "0", Double(0.0, 1e-2),
+          "Step skipping, an approximation, off at 0: a Gauss point answers a whole load step from "
+          "the stress and tangent of its last DEM state, without running the cell, while the strain "
+          "e accumulated since that state (largest component of its symmetric part) is at most this "
+          "[-], the estimated error r e is at most 'skip error tolerance', and fewer than 'maximum "
+          "skipped steps' steps in a row were skipped. The skipped strain is not lost: the next DEM "
+          "run drives the cell through all of it. Error indicator of a DEM answer: |sigma_DEM - "
+          "(sigma_d + C_d : eps)| / max(|sigma_DEM|, 1 Pa) (Frobenius norms), how far the tangent "
+          "missed the step just run; r is that miss per unit strain of the step. At a forced "
+          "re-check it spans the skipped strain and one step more, which bounds the error of the "
+          "skipped answers (summary.json: skip_forced_recheck_error_*). VTU fields skipped_steps and "
+          "tangent_error_indicator show which points ran the DEM.");
+  declare(prm, "skip error tolerance", "0.01", Double(0.0),
+          "Largest estimated relative stress error r e [-] of a skipped step (see 'skip strain "
+          "tolerance').");
+  declare(prm, "maximum skipped steps", "4", Integer(1),
+          "Consecutive load steps a point may skip before a forced DEM re-check [-].");
   declare(prm, "minimum coordination", "1", Double(0.0),
           "Below this many contacts per grain the cell has lost its network: the fallback tangent "
           "is used and the point is flagged (field fallback_tangent) [-].");
@@ -126,6 +143,9 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   h.fallback_modulus       = prm.get_double("fallback modulus");
   settings->reuse_unchanged_increment = prm.get_bool("reuse unchanged increment");
   settings->tangent_answer_tolerance  = prm.get_double("tangent answer tolerance");
+  settings->skip_strain_tolerance     = prm.get_double("skip strain tolerance");
+  settings->skip_error_tolerance      = prm.get_double("skip error tolerance");
+  settings->max_skipped_steps         = prm.get_integer("maximum skipped steps");
   const std::string tangent = prm.get("tangent");
   settings->tangent = tangent == "network"          ? coupling::TangentKind::network
                     : tangent == "scaled-network"   ? coupling::TangentKind::scaled_network

@@ -191,3 +191,105 @@ TEST(DemMaterialPoint, WaterProgramWetsTheTrialAndNeverTheCommittedCell)
   mp.update(fem::Tensor<2, 3>());
   EXPECT_EQ(dem_update_stats().wall_s.size(), runs1);
 }
+
+namespace
+{
+fem::Tensor<2, 3> to_tensor(const dem::Mat3 &m)
+{
+  fem::Tensor<2, 3> t;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      t[i][j] = m(i, j);
+  return t;
+}
+} // namespace
+
+TEST(DemMaterialPoint, SkippedStepsAnswerFromTheTangentAndTheRecheckCatchesUp)
+{
+  // Skipping on, the error gate wide open (this test is about the mechanics, the gate is
+  // tested below): after a first DEM step, two steps are answered sigma_d + C_d : sym(G) with
+  // no DEM run, and the forced re-check drives the cell through the whole G = (I + h)^3 - I.
+  // A point that never skips, given G in one step, must hold the very same cell and stress.
+  auto s = std::make_shared<DemPointSettings>(*settings());
+  s->skip_strain_tolerance = 1e-3;
+  s->skip_error_tolerance  = 1e30;
+  s->max_skipped_steps     = 2;
+  DemMaterialPoint mp(s, dem::testing::loaded_packing());
+  const fem::Tensor<2, 3> h = compression(1e-4);
+  const auto first          = mp.update(h);
+  mp.commit();
+  const auto runs0   = dem_update_stats().wall_s.size();
+  const auto checks0 = dem_update_stats().recheck_errors.size();
+  const dem::Mat3 he = coupling::to_eigen(h);
+  dem::Mat3 G = dem::Mat3::Zero();
+  for (int step = 0; step < 2; ++step)
+    {
+      const auto r = mp.update(h);
+      G = he + G + he * G; // the composition as the point writes it, to the last bit
+      EXPECT_EQ(dem_update_stats().wall_s.size(), runs0); // no DEM run
+      EXPECT_FALSE(mp.approximate());                      // and nothing to re-check in-step
+      const fem::SymmetricTensor<2, 3> predicted = first.stress + first.tangent * coupling::to_symmetric_tensor(G);
+      EXPECT_LE((r.stress - predicted).norm(), 1e-12 * first.stress.norm());
+      mp.commit();
+    }
+  const auto recheck = mp.update(h);
+  G = he + G + he * G;
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + 1);
+  mp.commit();
+  EXPECT_EQ(dem_update_stats().recheck_errors.size(), checks0 + 1); // a forced re-check
+
+  auto plain = std::make_shared<DemPointSettings>(*settings());
+  DemMaterialPoint other(plain, dem::testing::loaded_packing());
+  other.update(h);
+  other.commit();
+  const auto direct = other.update(to_tensor(G));
+  EXPECT_EQ((recheck.stress - direct.stress).norm(), 0.0);
+  other.commit();
+  EXPECT_EQ(mp.committed_cell().serialize(), other.committed_cell().serialize());
+
+  // The indicator of the re-check is the tangent's miss over the skipped steps.
+  const fem::SymmetricTensor<2, 3> predicted = first.stress + first.tangent * coupling::to_symmetric_tensor(G);
+  const double expected = (recheck.stress - predicted).norm() / recheck.stress.norm();
+  EXPECT_NEAR(dem_update_stats().recheck_errors.back(), expected, 1e-12);
+  const auto names = mp.field_names();
+  const auto f     = mp.field_values();
+  EXPECT_EQ(f[std::find(names.begin(), names.end(), "skipped_steps [-]") - names.begin()], 2.0);
+  EXPECT_NEAR(f[std::find(names.begin(), names.end(), "tangent_error_indicator [-]") - names.begin()], expected, 1e-12);
+}
+
+TEST(DemMaterialPoint, SkippingIsGatedByTheErrorIndicatorAndTheStrain)
+{
+  auto s = std::make_shared<DemPointSettings>(*settings());
+  s->skip_strain_tolerance = 1e-3;
+  s->skip_error_tolerance  = 0.0; // no DEM answer predicts a sliding packing exactly
+  DemMaterialPoint mp(s, dem::testing::loaded_packing());
+  const auto runs0 = dem_update_stats().wall_s.size();
+  for (int step = 1; step <= 3; ++step)
+    {
+      mp.update(compression(1e-4));
+      mp.commit();
+      EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + step);
+    }
+  // the gate open, but the step's strain above the tolerance: the cell runs
+  auto wide = std::make_shared<DemPointSettings>(*s);
+  wide->skip_error_tolerance = 1e30;
+  DemMaterialPoint big(wide, dem::testing::loaded_packing());
+  big.update(compression(1e-4));
+  big.commit();
+  const auto runs1 = dem_update_stats().wall_s.size();
+  big.update(compression(2e-3));
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs1 + 1);
+  // a checkpointed point with skipped strain continues exactly
+  big.rollback();
+  big.update(compression(1e-4));
+  big.commit(); // skipped
+  std::vector<char> buffer;
+  big.pack(buffer);
+  DemMaterialPoint restored(wide, dem::testing::loaded_packing());
+  std::size_t pos = 0;
+  restored.unpack(buffer, pos);
+  EXPECT_EQ(pos, buffer.size());
+  const auto a = big.update(compression(5e-4));
+  const auto b = restored.update(compression(5e-4));
+  EXPECT_EQ((a.stress - b.stress).norm(), 0.0);
+}

@@ -87,12 +87,12 @@ dem::Mat3 DemMaterialPoint::tangent_prediction(const dem::Mat3 &G) const
   return plus_tangent(cell_response_, G);
 }
 
-bool DemMaterialPoint::may_skip(const dem::Mat3 &G) const
+bool DemMaterialPoint::skip_gate_open(const dem::Mat3 &G) const
 {
   const DemPointSettings &s = *settings_;
   const double e = largest_strain(G);
-  return s.skip_strain_tolerance > 0.0 && skipped_in_a_row_ < s.max_skipped_steps && !cell_response_.fallback &&
-         e <= s.skip_strain_tolerance && indicator_rate_ * e <= s.skip_error_tolerance;
+  return s.skip_strain_tolerance > 0.0 && !cell_response_.fallback && e <= s.skip_strain_tolerance &&
+         indicator_rate_ * e <= s.skip_error_tolerance;
 }
 
 void DemMaterialPoint::set_trial_without_dem(const dem::HomogenizedResponse &response, double alpha,
@@ -105,6 +105,7 @@ void DemMaterialPoint::set_trial_without_dem(const dem::HomogenizedResponse &res
   trial_is_committed_ = is_committed;
   trial_approximate_  = approximate;
   trial_skipped_      = false;
+  trial_forced_recheck_ = false;
   trial_time_         = time_;
 }
 
@@ -166,7 +167,8 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       return answer();
     }
   const dem::Mat3 G = from_cell(h);
-  if (!water_changes && may_skip(G))
+  const bool gate_open = !water_changes && skip_gate_open(G);
+  if (gate_open && skipped_in_a_row_ < settings_->max_skipped_steps)
     {
       dem::HomogenizedResponse r = cell_response_;
       r.stress      = tangent_prediction(G);
@@ -236,6 +238,9 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
   trial_is_committed_ = false;
   trial_approximate_  = false;
   trial_skipped_      = false;
+  // Only the count stopped this step from being skipped: its DEM answer measures what one
+  // more skipped answer would have missed.
+  trial_forced_recheck_ = gate_open;
   trial_H_            = h;
   trial_time_         = time_;
   trial_wall_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -290,10 +295,10 @@ void DemMaterialPoint::commit()
   if (skipped_in_a_row_ > 0)
     {
       ++dem_update_stats().rechecks;
-      // A forced re-check spans the skipped strain and one step's: its miss bounds what the
-      // skipped answers missed. A re-check because the strain or the estimate grew spans a
-      // step that was not going to be skipped, so its miss says nothing about them.
-      if (skipped_in_a_row_ >= settings_->max_skipped_steps)
+      // A forced re-check is a step that would have been skipped but for the count: its miss
+      // is the error a skipped answer would have had there. A re-check because the strain or
+      // the estimate grew is a step that was not going to be skipped: it says nothing of them.
+      if (trial_forced_recheck_)
         dem_update_stats().recheck_errors.push_back(indicator_);
     }
   skipped_in_a_row_   = 0;

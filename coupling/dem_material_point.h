@@ -57,9 +57,9 @@ struct DemPointSettings
   /// of counting sliding contacts. It also holds the cell's relaxation noise, which makes r
   /// conservative for steps much smaller than the last DEM step.
   /// A skipped step is committed (the cell itself is not advanced: the next DEM run drives it
-  /// through all of G, so the skipped strain is never lost); the indicator at a forced re-check
-  /// spans the skipped strain and one step more, which bounds what the skipped answers missed,
-  /// and is reported.
+  /// through all of G, so the skipped strain is never lost). A forced re-check is a step that
+  /// would have been skipped but for the count: its indicator is the error one more skipped
+  /// answer would have had, and is reported.
   double skip_strain_tolerance = 0.0;
   double skip_error_tolerance  = 0.01; ///< [-], see skip_strain_tolerance
   int    max_skipped_steps     = 4;    ///< consecutive skipped load steps before a DEM re-check
@@ -105,7 +105,9 @@ private:
   dem::Mat3 from_cell(const dem::Mat3 &h) const;
   /// sigma_d + C_d : sym(G): the answer of the committed cell's tangent to G.
   dem::Mat3 tangent_prediction(const dem::Mat3 &G) const;
-  bool may_skip(const dem::Mat3 &G) const;
+  /// Whether strain, error estimate and network allow answering G from the tangent (the
+  /// count of steps skipped in a row aside).
+  bool skip_gate_open(const dem::Mat3 &G) const;
 
   /// Water content the trial state must have at time_ [-].
   double target_water_content() const;
@@ -132,6 +134,8 @@ private:
   /// indicator_ per unit strain of its step [-] (infinite before the first DEM answer).
   double                    indicator_rate_ = std::numeric_limits<double>::infinity();
   bool                      trial_skipped_ = false;
+  /// The trial ran the DEM only because the point had skipped 'maximum skipped steps' in a row.
+  bool                      trial_forced_recheck_ = false;
   bool                      trial_ok_ = false;
   /// Secant ratio alpha = (d sigma : d eps) / (d eps : C : d eps) of the last update: the
   /// network stiffness C is the affine, unrelaxed response; relaxation and sliding make the
@@ -168,7 +172,8 @@ struct DemUpdateStats
   std::int64_t skipping_answers = 0; ///< updates answered by step skipping
   std::int64_t skipped_steps = 0;    ///< committed point-steps that ran no DEM (skipped)
   std::int64_t rechecks = 0;         ///< committed DEM answers that followed skipped steps
-  /// Error indicator of each forced re-check (after 'maximum skipped steps' skipped steps).
+  /// Error indicator of each forced re-check: a step skipped but for the count of steps
+  /// skipped in a row, i.e. the measured error of one more skipped answer.
   std::vector<double> recheck_errors;
 };
 DemUpdateStats &dem_update_stats();

@@ -2,6 +2,7 @@
 # The problem class is explicitly instantiated for dim = 2 and 3 in separate units so that the two
 # heavy compilations run in parallel and a change in one dimension does not rebuild the other.
 add_library(fem STATIC
+  anderson.cc
   atomic_file.cc
   materials.cc
   quasi_static_problem_2d.cc

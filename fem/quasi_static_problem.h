@@ -111,6 +111,10 @@ struct NewtonSettings
   Tangent      tangent                   = Tangent::consistent;
   bool         line_search               = true;
   unsigned int max_line_search_steps     = 6;
+  /// Anderson acceleration of the Newton iteration (fem/anderson.h): how many previous steps
+  /// the extrapolation uses; 0: plain Newton. For approximate tangents (DEM cells), whose
+  /// Newton converges only linearly.
+  unsigned int acceleration_memory       = 0;
 };
 
 /// Adaptive pseudo-time stepping: halve (cut-back) on non-convergence, grow after easy steps.

@@ -32,6 +32,7 @@
 #include <iterator>
 #include <sstream>
 
+#include "fem/anderson.h"
 #include "fem/atomic_file.h"
 #include "fem/quasi_static_problem.h"
 
@@ -568,6 +569,7 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
   const bool full_newton = newton_.tangent == NewtonSettings::Tangent::consistent;
   dealii::TrilinosWrappers::MPI::Vector du(owned_dofs_, communicator_), previous(solution_owned_);
   double r_prev = std::numeric_limits<double>::infinity(), r_first = 0;
+  AndersonMixer<dealii::TrilinosWrappers::MPI::Vector> mixer(newton_.acceleration_memory);
   try
     {
       make_constraints(t_new, false);
@@ -591,6 +593,7 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
                 }
               if (with_matrix)
                 r = assemble(t_new, true);
+              mixer.reset(); // a rough stretch: extrapolating across it would mislead
             }
           if (it >= 1)
             {
@@ -629,6 +632,10 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
             }
           solve_linear(du);
           constraints_.distribute(du);
+          // From the second iterate on the prescribed values are in place (du is zero there),
+          // so every iterate and update lives in the same space the mixer combines.
+          if (it >= 1)
+            mixer.accelerate(solution_owned_, du);
           previous = solution_owned_;
           solution_owned_ += du;
           solution_ = solution_owned_;

@@ -74,6 +74,8 @@ KNOBS = {
     "tangent": [(v, {("DEM cells", "tangent"): v}) for v in ("network", "perturbation")],
     "tangent_answer_tolerance": [(v, {("DEM cells", "tangent answer tolerance"): v}) for v in ("1e-5", "1e-4")],
     "reuse_unchanged_increment": [("false", {("DEM cells", "reuse unchanged increment"): "false"})],
+    "skip_strain_tolerance": [(v, {("DEM cells", "skip strain tolerance"): v,
+                                   ("DEM cells", "skip error tolerance"): "1e-2"}) for v in ("1e-3",)],
     "particles_per_cell": [(v, {("DEM cells/Packing", "number of grains"): v}) for v in ("100", "400")],
     "previous_default": [("", PREVIOUS)],
     "naive": [(v, {("DEM cells", "reuse unchanged increment"): "false",
@@ -81,6 +83,35 @@ KNOBS = {
                    ("DEM cells", "relax unbalanced force tolerance"): "0",
                    ("DEM cells", "maximum relax steps"): v}) for v in ("1000", "3000")],
 }
+
+
+# The issue's sweep: each knob changed alone with the others at the reference (TRUTH). The
+# knobs TRUTH refines are swept back to the default's value and beyond; the others as above.
+AROUND_TRUTH = {
+    "inertial_number": ["2.5e-3", "5e-3"],
+    "relax_stress_tolerance": ["3e-3", "1e-2"],
+    "time_step_factor": ["0.2"],
+    "newton_tolerance": ["1e-2"],
+    "load_step": ["0.2"],
+    "tangent": ["network"],
+    "tangent_answer_tolerance": ["1e-5"],
+    "skip_strain_tolerance": ["1e-3"],
+}
+
+
+def around_truth_cases():
+    """(name, knob, value, overrides) of the sweep with the others at the reference."""
+    cases = []
+    for knob, values in AROUND_TRUTH.items():
+        for value in values:
+            if knob in ("inertial_number", "relax_stress_tolerance"):
+                ov = {("DEM cells", "inertial number" if knob == "inertial_number" else "relax stress tolerance"): value}
+            else:
+                ov = dict(next(o for v, o in KNOBS[knob] if v == value))
+            merged = dict(TRUTH)
+            merged.update(ov)
+            cases.append((f"ref_{knob}_{value}", "ref:" + knob, value, merged))
+    return cases
 
 
 def prm_text(outdir, overrides, base=BASE):
@@ -148,6 +179,7 @@ def main():
     for knob, values in KNOBS.items():
         for value, overrides in values:
             cases.append((f"{knob}_{value}", knob, value, overrides))
+    cases += around_truth_cases()
     t0 = time.time()
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         futures = {name: pool.submit(run, meniscus, work, name, ov) for name, _, _, ov in cases}
@@ -182,16 +214,10 @@ def main():
     print(f"wrote {path} ({time.time() - t0:.0f} s)")
 
 
-def report(data, outdir):
-    rows = [r for r in data["results"] if r["knob"] != "truth"]
-    # the front is over the numerical knobs of complete runs (cell size changes the packings)
-    numeric = [r for r in rows if r["knob"] != "particles_per_cell" and r["completed"]]
-    pts = [(r["wall_s"], max(r["peak_error"], 1e-4)) for r in numeric]
-    front = set(numeric[i]["name"] for i in pareto(pts))
-    front_l2 = set(numeric[i]["name"] for i in pareto([(r["wall_s"], max(r["l2_error"], 1e-4)) for r in numeric]))
+def chart(rows, numeric, front, title, path):
     fig, ax = plt.subplots(figsize=(6.8, 4.8))
     knobs = sorted({r["knob"] for r in rows})
-    markers = dict(zip(knobs, "osD^v<>phH*X"))
+    markers = dict(zip(knobs, "osD^v<>phH*XdP8"))
     for k in knobs:
         ks = [r for r in rows if r["knob"] == k]
         ax.scatter([r["wall_s"] for r in ks], [max(r["peak_error"], 1e-4) for r in ks], marker=markers[k],
@@ -208,10 +234,44 @@ def report(data, outdir):
     ax.set_yscale("log")
     ax.set_xlabel("wall time of the run [s] (one rank)")
     ax.set_ylabel("relative error of the peak deviator [-]")
-    ax.set_title("wet biaxial (8 DEM cells): speed against error")
+    ax.set_title(title)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
-    fig.savefig(os.path.join(outdir, "speed_vs_error_multiscale.png"), dpi=120)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def fronts(rows):
+    """Pareto fronts (peak error, L2 error) over the numerical knobs of complete runs (the
+    particles-per-cell knob changes the packings, so it is shown but kept off the front)."""
+    numeric = [r for r in rows if r["knob"] != "particles_per_cell" and r["completed"]]
+    front = set(numeric[i]["name"] for i in pareto([(r["wall_s"], max(r["peak_error"], 1e-4)) for r in numeric]))
+    front_l2 = set(numeric[i]["name"] for i in pareto([(r["wall_s"], max(r["l2_error"], 1e-4)) for r in numeric]))
+    return numeric, front, front_l2
+
+
+def table(rows, front, front_l2):
+    md = ["| setting | knob | value | wall_s | peak error | L2 error | peak q [Pa] | steps | cut-backs | Newton its | complete | front (peak) | front (L2) |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        md.append(f"| {r['name']} | {r['knob']} | {r['value']} | {r['wall_s']:.1f} | {r['peak_error']:.4f} | "
+                  f"{r['l2_error']:.4f} | {r['peak_deviator_Pa']:.1f} | {r['steps']} | {r['cutbacks']} | "
+                  f"{r['newton_iterations']} | {'yes' if r['completed'] else 'no (' + format(r['final_axial_strain'], '.4f') + ')'} | "
+                  f"{'yes' if r['name'] in front else ''} | {'yes' if r['name'] in front_l2 else ''} |")
+    return md
+
+
+def report(data, outdir):
+    # around the default (what a user changes from the example) and around the reference
+    rows = [r for r in data["results"] if r["knob"] != "truth" and not r["knob"].startswith("ref:")]
+    ref_rows = [r for r in data["results"] if r["knob"] == "truth" or r["knob"].startswith("ref:")]
+    numeric, front, front_l2 = fronts(rows)
+    chart(rows, numeric, front, "wet biaxial (8 DEM cells): each knob from the default",
+          os.path.join(outdir, "speed_vs_error_multiscale.png"))
+    ref_numeric, ref_front, ref_front_l2 = fronts(ref_rows)
+    if len(ref_rows) > 1:
+        chart(ref_rows, ref_numeric, ref_front, "wet biaxial (8 DEM cells): each knob from the reference",
+              os.path.join(outdir, "speed_vs_error_multiscale_reference.png"))
     by = {r["name"]: r for r in data["results"]}
     md = ["# Speed against error: the multiscale wet biaxial", "", data["problem"] + ".", "",
           "Error: " + data["error_definition"] + ". wall_s: one run on one rank, two runs side by side on this "
@@ -232,14 +292,15 @@ def report(data, outdir):
         md += [f"Fastest complete setting within 2 % of the truth's peak: {f['name']}, {f['wall_s']:.1f} s, "
                f"{data['speedup_at_2pct_over_naive']:.1f}x less wall time than the naive scheme"
                + ("." if n["completed"] else " took to where it stopped (a lower bound of the speed-up).")]
-    md += ["", "![pareto](speed_vs_error_multiscale.png)", "",
-           "| setting | knob | value | wall_s | peak error | L2 error | peak q [Pa] | steps | cut-backs | Newton its | complete | front (peak) | front (L2) |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in data["results"]:
-        md.append(f"| {r['name']} | {r['knob']} | {r['value']} | {r['wall_s']:.1f} | {r['peak_error']:.4f} | "
-                  f"{r['l2_error']:.4f} | {r['peak_deviator_Pa']:.1f} | {r['steps']} | {r['cutbacks']} | "
-                  f"{r['newton_iterations']} | {'yes' if r['completed'] else 'no (' + format(r['final_axial_strain'], '.4f') + ')'} | "
-                  f"{'yes' if r['name'] in front else ''} | {'yes' if r['name'] in front_l2 else ''} |")
+    md += ["", "## Each knob changed from the example's default", "",
+           "![pareto](speed_vs_error_multiscale.png)", ""]
+    md += table([by["truth"]] + rows, front, front_l2)
+    if len(ref_rows) > 1:
+        md += ["", "## Each knob changed with the others at the reference", "",
+               "The same knobs, each changed alone from the truth's settings (the sweep the issue asks for): "
+               "the error of one knob without the default's other approximations.", "",
+               "![pareto](speed_vs_error_multiscale_reference.png)", ""]
+        md += table(ref_rows, ref_front, ref_front_l2)
     tmp = os.path.join(outdir, "speed_vs_error_multiscale.md.tmp")
     with open(tmp, "w") as fh:
         fh.write("\n".join(md) + "\n")

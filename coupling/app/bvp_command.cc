@@ -355,6 +355,11 @@ struct SolverSection
                  "step-initial: modified Newton keeping the tangent of the first iteration of a step.");
     app::declare(prm, "line search", "true", Bool(), "Backtracking (Armijo) on ||r|| when an iteration fails to reduce it.");
     app::declare(prm, "line search steps", "6", Integer(0, 50), "Largest number of halvings [-].");
+    app::declare(prm, "acceleration memory", "0", Integer(0, 20),
+                 "Anderson acceleration of the Newton iteration: the update K^-1 r is extrapolated "
+                 "from the last m updates (least squares over their differences); 0: plain Newton. "
+                 "For approximate tangents (DEM cells: network stiffness times one secant ratio), "
+                 "with which Newton converges only linearly [-].");
     prm.leave_subsection();
     prm.enter_subsection("Load stepping");
     app::declare(prm, "initial step", "0.05", Double(1e-12), "First pseudo-time step [-] (the load program runs over t in [0, 2] or [0, max factor]).");
@@ -388,6 +393,7 @@ struct SolverSection
                                                                       : fem::NewtonSettings::Tangent::step_initial;
     newton.line_search           = prm.get_bool("line search");
     newton.max_line_search_steps = prm.get_integer("line search steps");
+    newton.acceleration_memory   = prm.get_integer("acceleration memory");
     prm.leave_subsection();
     prm.enter_subsection("Load stepping");
     stepping.initial_step    = prm.get_double("initial step");

@@ -78,9 +78,9 @@ void declare_dem_cells(ParameterHandler &prm)
           "skipped steps' steps in a row were skipped. The skipped strain is not lost: the next DEM "
           "run drives the cell through all of it. Error indicator of a DEM answer: |sigma_DEM - "
           "(sigma_d + C_d : eps)| / max(|sigma_DEM|, 1 Pa) (Frobenius norms), how far the tangent "
-          "missed the step just run; r is that miss per unit strain of the step. At a forced "
-          "re-check it spans the skipped strain and one step more, which bounds the error of the "
-          "skipped answers (summary.json: skip_forced_recheck_error_*). VTU fields skipped_steps and "
+          "missed the step just run; r is that miss per unit strain of the step. A forced "
+          "re-check (a step skipped but for the count) measures the error one more skipped "
+          "answer would have had (summary.json: skip_forced_recheck_error_*). VTU fields skipped_steps and "
           "tangent_error_indicator show which points ran the DEM.");
   declare(prm, "skip error tolerance", "0.01", Double(0.0),
           "Largest estimated relative stress error r e [-] of a skipped step (see 'skip strain "

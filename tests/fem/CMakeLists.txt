@@ -1,6 +1,8 @@
 # finite-element tests (issue 4). All short: the whole fem suite runs in well under 3 minutes.
 meniscus_add_gtest(fem_materials LABELS unit SOURCES test_fem_materials.cc LIBS fem)
 deal_ii_setup_target(fem_materials)
+meniscus_add_gtest(fem_anderson LABELS unit SOURCES test_fem_anderson.cc LIBS fem)
+deal_ii_setup_target(fem_anderson)
 meniscus_add_gtest(fem_elastic LABELS unit SOURCES test_fem_elastic.cc LIBS fem)
 deal_ii_setup_target(fem_elastic)
 meniscus_add_gtest(fem_plastic LABELS regression SOURCES test_fem_plastic.cc LIBS fem)

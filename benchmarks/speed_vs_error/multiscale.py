@@ -77,7 +77,15 @@ KNOBS = {
     "skip_strain_tolerance": [(v, {("DEM cells", "skip strain tolerance"): v,
                                    ("DEM cells", "skip error tolerance"): "1e-2"}) for v in ("1e-3",)],
     "particles_per_cell": [(v, {("DEM cells/Packing", "number of grains"): v}) for v in ("100", "400")],
+    # k_n [N/m]; stiffness number kappa = k_n / (p <D>) = 2020 at the default's 1000 N/m (the
+    # packings are prepared with it, so, as for the cell size, they differ from the default's)
+    "stiffness_number": [(v, {("DEM cells/Material", "normal stiffness"): v}) for v in ("300", "3000")],
     "previous_default": [("", PREVIOUS)],
+    # two cheap knobs together: errors of separate knobs need not add up
+    "combined": [("relax_3e-2+newton_1e-2", {("DEM cells", "relax stress tolerance"): "3e-2",
+                                             ("Newton", "relative tolerance"): "1e-2"}),
+                 ("relax_3e-2+newton_1e-2+step_0.2", {("DEM cells", "relax stress tolerance"): "3e-2",
+                                                      ("Newton", "relative tolerance"): "1e-2", **step("0.2")})],
     "naive": [(v, {("DEM cells", "reuse unchanged increment"): "false",
                    ("DEM cells", "relax stress tolerance"): "0",
                    ("DEM cells", "relax unbalanced force tolerance"): "0",
@@ -165,7 +173,9 @@ def errors(curve, ref):
     xs = [k * 1e-3 for k in range(1, int(end / 1e-3 + 1e-9) + 1)]
     diff = [(interpolate(curve, x) - interpolate(ref, x)) ** 2 for x in xs]
     l2 = (sum(diff) / len(diff)) ** 0.5 / peak_ref if diff else float("nan")
-    return l2, abs(max(q for _, q in curve) - peak_ref) / peak_ref
+    # the deviator at the end of the common range: the residual strength of the test (2 %)
+    final = abs(interpolate(curve, end) - interpolate(ref, end)) / peak_ref
+    return l2, abs(max(q for _, q in curve) - peak_ref) / peak_ref, final
 
 
 def main():
@@ -189,18 +199,21 @@ def main():
     results = []
     for name, knob, value, _ in cases:
         r = done[name]
-        l2, peak = errors(r["curve"], ref)
+        l2, peak, final = errors(r["curve"], ref)
         results.append({"name": name, "knob": knob, "value": value, "wall_s": r["wall_s"], "error": peak,
-                        "peak_error": peak, "l2_error": l2, "peak_deviator_Pa": max(q for _, q in r["curve"]),
+                        "peak_error": peak, "l2_error": l2, "final_error": final,
+                        "peak_deviator_Pa": max(q for _, q in r["curve"]),
                         "completed": r["completed"], "final_axial_strain": r["curve"][-1][0],
                         "steps": r["steps"], "cutbacks": r["cutbacks"], "newton_iterations": r["newton_iterations"]})
     by = {r["name"]: r for r in results}
-    fastest_ok = min((r for r in results if r["knob"] not in ("truth", "particles_per_cell", "naive")
+    fastest_ok = min((r for r in results if r["knob"] not in ("truth", "particles_per_cell", "stiffness_number", "naive")
                       and r["completed"] and r["peak_error"] <= 0.02), key=lambda r: r["wall_s"], default=None)
     naive = by["naive_3000"]
     data = {"problem": "wet biaxial, examples/bvp/biaxial_wet.prm (8 DEM cells of 200 grains, w = 1 %, 300 Pa)",
             "error_definition": "relative error of the peak deviator against the truth run (error); relative L2 "
-                                "of q(axial strain) over the common range, sampled every 1e-3, over the truth's peak (l2_error)",
+                                "of q(axial strain) over the common range, sampled every 1e-3, over the truth's peak (l2_error); "
+                                "the deviator's error at the end of the common range, over the truth's peak (final_error: the "
+                                "residual strength at 2 % for a complete run)",
             "truth_peak_deviator_Pa": peak_ref, "jobs": jobs,
             "sum_of_run_wall_s": sum(r["wall_s"] for r in results),
             "speedup_at_2pct_over_naive": (naive["wall_s"] / fastest_ok["wall_s"]) if fastest_ok else None,
@@ -243,19 +256,20 @@ def chart(rows, numeric, front, title, path):
 
 def fronts(rows):
     """Pareto fronts (peak error, L2 error) over the numerical knobs of complete runs (the
-    particles-per-cell knob changes the packings, so it is shown but kept off the front)."""
-    numeric = [r for r in rows if r["knob"] != "particles_per_cell" and r["completed"]]
+    particles-per-cell and stiffness knobs change the packings, so they are shown but kept off
+    the front)."""
+    numeric = [r for r in rows if r["knob"] not in ("particles_per_cell", "stiffness_number") and r["completed"]]
     front = set(numeric[i]["name"] for i in pareto([(r["wall_s"], max(r["peak_error"], 1e-4)) for r in numeric]))
     front_l2 = set(numeric[i]["name"] for i in pareto([(r["wall_s"], max(r["l2_error"], 1e-4)) for r in numeric]))
     return numeric, front, front_l2
 
 
 def table(rows, front, front_l2):
-    md = ["| setting | knob | value | wall_s | peak error | L2 error | peak q [Pa] | steps | cut-backs | Newton its | complete | front (peak) | front (L2) |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    md = ["| setting | knob | value | wall_s | peak error | L2 error | end error | peak q [Pa] | steps | cut-backs | Newton its | complete | front (peak) | front (L2) |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         md.append(f"| {r['name']} | {r['knob']} | {r['value']} | {r['wall_s']:.1f} | {r['peak_error']:.4f} | "
-                  f"{r['l2_error']:.4f} | {r['peak_deviator_Pa']:.1f} | {r['steps']} | {r['cutbacks']} | "
+                  f"{r['l2_error']:.4f} | {r['final_error']:.4f} | {r['peak_deviator_Pa']:.1f} | {r['steps']} | {r['cutbacks']} | "
                   f"{r['newton_iterations']} | {'yes' if r['completed'] else 'no (' + format(r['final_axial_strain'], '.4f') + ')'} | "
                   f"{'yes' if r['name'] in front else ''} | {'yes' if r['name'] in front_l2 else ''} |")
     return md

@@ -32,7 +32,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from report import pareto  # noqa: E402
+from report import pareto, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -220,9 +220,7 @@ def main():
             "fastest_within_2pct": fastest_ok["name"] if fastest_ok else None, "results": results}
     os.makedirs(outdir, exist_ok=True)
     path = os.path.join(outdir, "speed_vs_error_multiscale.json")
-    with open(path + ".tmp", "w") as f:
-        json.dump(data, f, indent=1)
-    os.replace(path + ".tmp", path)
+    write_atomic(path, json.dumps(data, indent=1))
     report(data, outdir)
     print(f"wrote {path} ({time.time() - t0:.0f} s)")
 
@@ -315,10 +313,7 @@ def report(data, outdir):
                "the error of one knob without the default's other approximations.", "",
                "![pareto](speed_vs_error_multiscale_reference.png)", ""]
         md += table(ref_rows, ref_front, ref_front_l2)
-    tmp = os.path.join(outdir, "speed_vs_error_multiscale.md.tmp")
-    with open(tmp, "w") as fh:
-        fh.write("\n".join(md) + "\n")
-    os.replace(tmp, os.path.join(outdir, "speed_vs_error_multiscale.md"))
+    write_atomic(os.path.join(outdir, "speed_vs_error_multiscale.md"), "\n".join(md) + "\n")
 
 
 if __name__ == "__main__":

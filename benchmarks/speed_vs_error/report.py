@@ -16,6 +16,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
+def write_atomic(path, text):
+    """Write text to path through a temporary file and a rename: never a half-written file."""
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
 def pareto(points):
     """Indices of the points no other point beats in both wall time and error."""
     front = []
@@ -93,10 +101,7 @@ def main():
                 "yes" if id(r) in on_front else ("(vs largest cell)" if r["knob"] == "particles_per_cell" else "")))
         md.append("")
     path = os.path.join(outdir, "speed_vs_error.md")
-    tmp = path + ".tmp"
-    with open(tmp, "w") as f:
-        f.write("\n".join(md) + "\n")
-    os.replace(tmp, path)
+    write_atomic(path, "\n".join(md) + "\n")
     print("wrote", path)
 
 

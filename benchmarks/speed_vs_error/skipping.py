@@ -22,7 +22,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import run_bvp  # noqa: E402
-from report import pareto  # noqa: E402
+from report import pareto, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -97,9 +97,7 @@ def main():
             "point_steps": 96 * 20, "jobs": jobs, "results": results}
     os.makedirs(outdir, exist_ok=True)
     path = os.path.join(outdir, "speed_vs_error_skipping.json")
-    with open(path + ".tmp", "w") as f:
-        json.dump(data, f, indent=1)
-    os.replace(path + ".tmp", path)
+    write_atomic(path, json.dumps(data, indent=1))
     report(data, outdir)
     print(f"wrote {path} ({time.time() - t0:.0f} s)")
 
@@ -134,10 +132,7 @@ def report(data, outdir):
                   f"{r['error']:.4f} | {r['final_pressure_error']:.4f} | {r['cell_updates']} | "
                   f"{r['point_steps_skipped']} | {r['forced_rechecks']} | {miss} | {r['newton_iterations']} | "
                   f"{'yes' if r['name'] in front else ''} |")
-    tmp = os.path.join(outdir, "speed_vs_error_skipping.md.tmp")
-    with open(tmp, "w") as fh:
-        fh.write("\n".join(md) + "\n")
-    os.replace(tmp, os.path.join(outdir, "speed_vs_error_skipping.md"))
+    write_atomic(os.path.join(outdir, "speed_vs_error_skipping.md"), "\n".join(md) + "\n")
 
 
 if __name__ == "__main__":

@@ -18,6 +18,18 @@ std::shared_ptr<const DemPointSettings> settings()
   return s;
 }
 
+/// A point restored from what `from` packs (a checkpoint or a migration), on another packing.
+DemMaterialPoint restored_copy(const DemMaterialPoint &from, std::shared_ptr<const DemPointSettings> s)
+{
+  std::vector<char> buffer;
+  from.pack(buffer);
+  DemMaterialPoint to(std::move(s), dem::testing::loaded_packing());
+  std::size_t pos = 0;
+  to.unpack(buffer, pos);
+  EXPECT_EQ(pos, buffer.size());
+  return to;
+}
+
 fem::Tensor<2, 3> compression(double e)
 {
   fem::Tensor<2, 3> H;
@@ -52,12 +64,7 @@ TEST(DemMaterialPoint, PackUnpackIsExact)
   DemMaterialPoint a(settings(), dem::testing::loaded_packing());
   a.update(compression(2e-4));
   a.commit();
-  std::vector<char> buffer;
-  a.pack(buffer);
-  DemMaterialPoint b(settings(), dem::testing::loaded_packing());
-  std::size_t pos = 0;
-  b.unpack(buffer, pos);
-  EXPECT_EQ(pos, buffer.size());
+  DemMaterialPoint b = restored_copy(a, settings());
   const auto ra = a.update(compression(1e-4));
   const auto rb = b.update(compression(1e-4));
   EXPECT_EQ((ra.stress - rb.stress).norm(), 0.0);
@@ -283,12 +290,7 @@ TEST(DemMaterialPoint, SkippingIsGatedByTheErrorIndicatorAndTheStrain)
   big.rollback();
   big.update(compression(1e-4));
   big.commit(); // skipped
-  std::vector<char> buffer;
-  big.pack(buffer);
-  DemMaterialPoint restored(wide, dem::testing::loaded_packing());
-  std::size_t pos = 0;
-  restored.unpack(buffer, pos);
-  EXPECT_EQ(pos, buffer.size());
+  DemMaterialPoint restored = restored_copy(big, wide);
   const auto a = big.update(compression(5e-4));
   const auto b = restored.update(compression(5e-4));
   EXPECT_EQ((a.stress - b.stress).norm(), 0.0);

@@ -178,13 +178,19 @@ def errors(curve, ref):
     return l2, abs(max(q for _, q in curve) - peak_ref) / peak_ref, final
 
 
-def main():
+def command_line(study):
+    """MENISCUS OUTDIR [--jobs N] [--work DIR] -> (meniscus, outdir, jobs, work). --work DIR: run
+    there, and re-use the runs it already holds (same parameter file)."""
     meniscus, outdir = sys.argv[1], sys.argv[2]
     jobs = int(sys.argv[sys.argv.index("--jobs") + 1]) if "--jobs" in sys.argv else 2
-    # --work DIR: run there, and re-use the runs it already holds (same parameter file)
     work = sys.argv[sys.argv.index("--work") + 1] if "--work" in sys.argv else tempfile.mkdtemp(
-        prefix="speed_vs_error_multiscale.")
+        prefix=f"speed_vs_error_{study}.")
     os.makedirs(work, exist_ok=True)
+    return meniscus, outdir, jobs, work
+
+
+def main():
+    meniscus, outdir, jobs, work = command_line("multiscale")
     cases = [("truth", "truth", "", TRUTH), ("default", "default", "", {})]
     for knob, values in KNOBS.items():
         for value, overrides in values:

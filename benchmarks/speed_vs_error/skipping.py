@@ -17,11 +17,10 @@ import concurrent.futures
 import json
 import os
 import sys
-import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from multiscale import run_bvp  # noqa: E402
+from multiscale import command_line, run_bvp  # noqa: E402
 from report import pareto, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
@@ -60,11 +59,7 @@ def one(meniscus, work, name, overrides):
 
 
 def main():
-    meniscus, outdir = sys.argv[1], sys.argv[2]
-    jobs = int(sys.argv[sys.argv.index("--jobs") + 1]) if "--jobs" in sys.argv else 2
-    work = sys.argv[sys.argv.index("--work") + 1] if "--work" in sys.argv else tempfile.mkdtemp(
-        prefix="speed_vs_error_skipping.")
-    os.makedirs(work, exist_ok=True)
+    meniscus, outdir, jobs, work = command_line("skipping")
     t0 = time.time()
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         futures = {n: pool.submit(one, meniscus, work, n, c[2]) for n, c in CASES.items()}

@@ -168,7 +168,9 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
     }
   const dem::Mat3 G = from_cell(h);
   const bool gate_open = !water_changes && skip_gate_open(G);
-  if (gate_open && skipped_in_a_row_ < settings_->max_skipped_steps)
+  // Once a point has run the DEM in a step it keeps doing so in that step: a material that
+  // switches between tangent and DEM answers from one iteration to the next stalls Newton.
+  if (gate_open && skipped_in_a_row_ < settings_->max_skipped_steps && !ran_dem_this_step_)
     {
       dem::HomogenizedResponse r = cell_response_;
       r.stress      = tangent_prediction(G);
@@ -240,7 +242,8 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
   trial_skipped_      = false;
   // Only the count stopped this step from being skipped: its DEM answer measures what one
   // more skipped answer would have missed.
-  trial_forced_recheck_ = gate_open;
+  trial_forced_recheck_ = gate_open && skipped_in_a_row_ >= settings_->max_skipped_steps;
+  ran_dem_this_step_    = true;
   trial_H_            = h;
   trial_time_         = time_;
   trial_wall_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -264,6 +267,7 @@ void DemMaterialPoint::commit()
   committed_cost_ = step_dem_wall_;
   step_dem_wall_  = 0.0;
   exact_ok_       = false;
+  ran_dem_this_step_ = false;
   if (!trial_ok_)
     return; // nothing tried since the last commit: the state stays
   if (trial_approximate_)
@@ -315,6 +319,7 @@ void DemMaterialPoint::rollback()
   // The work of an abandoned step is still work this point costs: step_dem_wall_ keeps it.
   trial_ok_ = false;
   exact_ok_ = false;
+  ran_dem_this_step_ = false;
 }
 
 fem::SymmetricTensor<2, 3> DemMaterialPoint::stress() const

@@ -49,7 +49,9 @@ struct DemPointSettings
   /// sym(G), when
   ///  - e is at most this strain [-] (a small increment),
   ///  - the estimated error r e is at most `skip_error_tolerance`, and
-  ///  - fewer than `max_skipped_steps` steps in a row were skipped (the forced re-check).
+  ///  - fewer than `max_skipped_steps` steps in a row were skipped (the forced re-check), and
+  ///  - the point has not run the DEM yet in this step (an answer that switches between
+  ///    tangent and DEM from one Newton iteration to the next stalls Newton).
   /// The error indicator of a DEM answer is |sigma - (sigma_d + C_d : sym(G))| / max(|sigma|,
   /// 1 Pa) (Frobenius norms): how far the tangent missed the step the DEM has just run; r is
   /// that miss per unit strain of the step. An elastic cell (no sliding, no bridge formed or
@@ -136,6 +138,8 @@ private:
   bool                      trial_skipped_ = false;
   /// The trial ran the DEM only because the point had skipped 'maximum skipped steps' in a row.
   bool                      trial_forced_recheck_ = false;
+  /// A DEM run happened since the last commit or rollback: no skipping for the rest of the step.
+  bool                      ran_dem_this_step_ = false;
   bool                      trial_ok_ = false;
   /// Secant ratio alpha = (d sigma : d eps) / (d eps : C : d eps) of the last update: the
   /// network stiffness C is the affine, unrelaxed response; relaxation and sliding make the

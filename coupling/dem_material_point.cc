@@ -40,32 +40,32 @@ fem::SymmetricTensor<4, 3> to_symmetric_tensor(const dem::Mat6 &c)
   return t;
 }
 
-DemMaterialPoint::DemMaterialPoint(std::shared_ptr<const DemPointSettings> settings, dem::PeriodicCell cell,
-                                   std::function<double(double)> water_content_at)
-  : settings_(std::move(settings)), water_content_at_(std::move(water_content_at)), committed_(std::move(cell))
-{
-  // The committed response describes the state as given: its stress and network tangent.
-  committed_response_.stress  = 0.5 * (committed_.stress() + committed_.stress().transpose());
-  committed_response_.tangent = dem::network_stiffness(committed_);
-  cell_response_              = committed_response_;
-}
-
 namespace
 {
+dem::Mat3 symmetric_part(const dem::Mat3 &m)
+{
+  return 0.5 * (m + m.transpose());
+}
+
+/// The components of m in Voigt order (xx yy zz yz xz xy; the upper triangle, tensor shears).
+Eigen::Matrix<double, 6, 1> voigt(const dem::Mat3 &m)
+{
+  Eigen::Matrix<double, 6, 1> v;
+  for (int p = 0; p < 6; ++p)
+    v[p] = m(dem::voigt_i[p], dem::voigt_j[p]);
+  return v;
+}
+
 double largest_strain(const dem::Mat3 &d)
 {
-  return (0.5 * (d + d.transpose())).cwiseAbs().maxCoeff();
+  return symmetric_part(d).cwiseAbs().maxCoeff();
 }
 
 /// sigma + C : sym(d). The Voigt tangent acts on tensor shear strains (dem/homogenization.h),
 /// so the shear components enter as they are, not doubled.
 dem::Mat3 plus_tangent(const dem::HomogenizedResponse &r, const dem::Mat3 &d)
 {
-  const dem::Mat3 de = 0.5 * (d + d.transpose());
-  Eigen::Matrix<double, 6, 1> e;
-  for (int p = 0; p < 6; ++p)
-    e[p] = de(dem::voigt_i[p], dem::voigt_j[p]);
-  const Eigen::Matrix<double, 6, 1> ds = r.tangent * e;
+  const Eigen::Matrix<double, 6, 1> ds = r.tangent * voigt(symmetric_part(d));
   dem::Mat3 s = r.stress;
   for (int p = 0; p < 6; ++p)
     {
@@ -76,6 +76,16 @@ dem::Mat3 plus_tangent(const dem::HomogenizedResponse &r, const dem::Mat3 &d)
   return s;
 }
 } // namespace
+
+DemMaterialPoint::DemMaterialPoint(std::shared_ptr<const DemPointSettings> settings, dem::PeriodicCell cell,
+                                   std::function<double(double)> water_content_at)
+  : settings_(std::move(settings)), water_content_at_(std::move(water_content_at)), committed_(std::move(cell))
+{
+  // The committed response describes the state as given: its stress and network tangent.
+  committed_response_.stress  = symmetric_part(committed_.stress());
+  committed_response_.tangent = dem::network_stiffness(committed_);
+  cell_response_              = committed_response_;
+}
 
 dem::Mat3 DemMaterialPoint::from_cell(const dem::Mat3 &h) const
 {
@@ -90,9 +100,10 @@ dem::Mat3 DemMaterialPoint::tangent_prediction(const dem::Mat3 &G) const
 bool DemMaterialPoint::skip_gate_open(const dem::Mat3 &G) const
 {
   const DemPointSettings &s = *settings_;
+  if (!(s.skip_strain_tolerance > 0.0) || cell_response_.fallback)
+    return false; // off: nothing to evaluate
   const double e = largest_strain(G);
-  return s.skip_strain_tolerance > 0.0 && !cell_response_.fallback && e <= s.skip_strain_tolerance &&
-         indicator_rate_ * e <= s.skip_error_tolerance;
+  return e <= s.skip_strain_tolerance && indicator_rate_ * e <= s.skip_error_tolerance;
 }
 
 void DemMaterialPoint::set_trial_without_dem(const dem::HomogenizedResponse &response, double alpha,
@@ -219,14 +230,8 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
   trial_alpha_ = committed_alpha_;
   if (settings_->tangent == TangentKind::scaled_network && !trial_response_.fallback)
     {
-      const dem::Mat3 de = 0.5 * (G + G.transpose());
-      Eigen::Matrix<double, 6, 1> e, ds;
-      for (int p = 0; p < 6; ++p)
-        {
-          e[p]  = de(dem::voigt_i[p], dem::voigt_j[p]);
-          ds[p] = trial_response_.stress(dem::voigt_i[p], dem::voigt_j[p]) -
-                  cell_response_.stress(dem::voigt_i[p], dem::voigt_j[p]);
-        }
+      const Eigen::Matrix<double, 6, 1> e  = voigt(symmetric_part(G));
+      const Eigen::Matrix<double, 6, 1> ds = voigt(trial_response_.stress - cell_response_.stress);
       // energy products with shear counted twice (tensor double contraction)
       const Eigen::Matrix<double, 6, 1> w = (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 2, 2, 2).finished();
       const double predicted = e.cwiseProduct(w).dot(trial_response_.tangent * e);
@@ -290,9 +295,8 @@ void DemMaterialPoint::commit()
     }
   // Symmetric parts: the stress the FEM receives (the Love-Weber sum of a sliding packing
   // is not exactly symmetric).
-  const auto sym = [](const dem::Mat3 &m) -> dem::Mat3 { return 0.5 * (m + m.transpose()); };
-  const dem::Mat3 sigma = sym(trial_response_.stress);
-  indicator_ = (sigma - sym(tangent_prediction(G))).norm() / std::max(sigma.norm(), 1.0);
+  const dem::Mat3 sigma = symmetric_part(trial_response_.stress);
+  indicator_ = (sigma - symmetric_part(tangent_prediction(G))).norm() / std::max(sigma.norm(), 1.0);
   // The miss of a linear prediction grows with the strain it spans: per unit strain, it
   // estimates the error of answering a strain e from the tangent as indicator_rate_ * e.
   indicator_rate_ = indicator_ / std::max(largest_strain(G), 1e-12);

@@ -14,10 +14,16 @@ AndersonMixer<VectorType>::AndersonMixer(unsigned int memory, double max_growth)
 {}
 
 template <typename VectorType>
-void AndersonMixer<VectorType>::reset()
+void AndersonMixer<VectorType>::forget_differences()
 {
   dX_.clear();
   dF_.clear();
+}
+
+template <typename VectorType>
+void AndersonMixer<VectorType>::reset()
+{
+  forget_differences();
   has_last_ = false;
 }
 
@@ -76,10 +82,7 @@ bool AndersonMixer<VectorType>::accelerate(const VectorType &x, VectorType &f)
   const double s = step.l2_norm();
   if (!std::isfinite(s) || s > max_growth_ * f_norm)
     {
-      reset();
-      x_last_   = x;
-      f_last_   = f;
-      has_last_ = true;
+      forget_differences(); // (x, f) stays the base of the next difference
       return false;
     }
   f = std::move(step);

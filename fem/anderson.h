@@ -32,6 +32,8 @@ public:
   unsigned int history_size() const { return static_cast<unsigned int>(dF_.size()); }
 
 private:
+  void forget_differences();
+
   unsigned int            memory_;
   double                  max_growth_;
   std::deque<VectorType>  dX_, dF_;

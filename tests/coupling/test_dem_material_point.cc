@@ -286,10 +286,15 @@ TEST(DemMaterialPoint, SkippingIsGatedByTheErrorIndicatorAndTheStrain)
   const auto runs1 = dem_update_stats().wall_s.size();
   big.update(compression(2e-3));
   EXPECT_EQ(dem_update_stats().wall_s.size(), runs1 + 1);
+  // in the same step, a small increment that would pass the gate still runs the cell: a point
+  // that has run the DEM in a step keeps doing so until the step ends
+  big.update(compression(1e-4));
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs1 + 2);
   // a checkpointed point with skipped strain continues exactly
   big.rollback();
   big.update(compression(1e-4));
-  big.commit(); // skipped
+  EXPECT_EQ(dem_update_stats().wall_s.size(), runs1 + 2); // a new step: skipped
+  big.commit();
   DemMaterialPoint restored = restored_copy(big, wide);
   const auto a = big.update(compression(5e-4));
   const auto b = restored.update(compression(5e-4));

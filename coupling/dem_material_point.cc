@@ -228,6 +228,10 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       trial_response_.tangent = C;
     }
   trial_alpha_ = committed_alpha_;
+  if (settings_->tangent == TangentKind::secant && !trial_response_.fallback)
+    trial_response_.tangent =
+      dem::secant_update(trial_response_.tangent, voigt(symmetric_part(G)),
+                         voigt(symmetric_part(trial_response_.stress - cell_response_.stress)));
   if (settings_->tangent == TangentKind::scaled_network && !trial_response_.fallback)
     {
       const Eigen::Matrix<double, 6, 1> e  = voigt(symmetric_part(G));

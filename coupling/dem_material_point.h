@@ -21,6 +21,7 @@ enum class TangentKind
 {
   network,        ///< contact-network stiffness (normal and tangential springs, bridge softening)
   scaled_network, ///< network stiffness times the measured secant ratio along the increment
+  secant,         ///< network stiffness with a rank-one correction matching the increment (dem::secant_update)
   perturbation    ///< finite differences of extra cell runs (6 in 3D; costly, for checks)
 };
 
@@ -93,6 +94,8 @@ public:
   std::unique_ptr<fem::MaterialPoint> clone() const override;
 
   const dem::PeriodicCell &committed_cell() const { return committed_; }
+  /// The cell of the last DEM run of this step (meaningful after an update that ran the DEM).
+  const dem::PeriodicCell &trial_cell() const { return trial_; }
   const dem::HomogenizedResponse &last_response() const { return trial_ok_ ? trial_response_ : committed_response_; }
 
 private:

@@ -59,6 +59,20 @@ HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const Hom
 /// -df_c/d(gap) along n. Symmetrised over (ij) and (kl).
 Mat6 network_stiffness(const PeriodicCell &cell);
 
+/// Rank-one secant correction of a tangent along a measured increment (the "good" Broyden
+/// update, Dennis and More 1977, in the energy inner product <a, b> = a . W b with
+/// W = diag(1, 1, 1, 2, 2, 2), i.e. a : b for Voigt vectors with tensor shears):
+///   C' = C + (ds* - C e) (W e)^T / (e . W e),
+/// so that C' e = ds* (the tangent reproduces the increment the cell has just run) while
+/// C' x = C x for every x W-orthogonal to e (the directions not probed keep C).
+/// ds* is ds with its component along e moved so that the directional stiffness
+/// (e . W ds*) / (e . W e) lies within [floor, 1] times that of C: a noisy or softening
+/// measurement never makes the operator singular or stiffer than C along e. Returns C unchanged
+/// when |e| <= min_strain (the change of the cell is then its relaxation noise) or when C is
+/// not positive along e. e: strain increment (tensor shears) [-]; ds: stress increment [Pa].
+Mat6 secant_update(const Mat6 &C, const Eigen::Matrix<double, 6, 1> &e, const Eigen::Matrix<double, 6, 1> &ds,
+                   double floor = 0.02, double min_strain = 1e-7);
+
 /// Fabric anisotropy a = sqrt(3/2 a':a') with a' = 15/2 dev(<n (x) n>) over contacts [-]
 /// (second-order spherical-harmonic fit of the contact-normal density).
 double fabric_anisotropy(const PeriodicCell &cell);

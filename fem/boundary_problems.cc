@@ -151,6 +151,7 @@ BoundaryValueProblem<dim> compression_test(const CompressionTestParameters &p, M
   bvp.tractions.push_back({boundary::right, pressure});
   if (dim == 3)
     bvp.tractions.push_back({boundary::back, pressure});
+  bvp.stage_corners = {1.0}; // confinement, then compression
   return bvp;
 }
 
@@ -194,6 +195,7 @@ BoundaryValueProblem<2> strip_footing(const FootingParameters &p, MaterialFactor
     }
   if (p.density > 0)
     bvp.body_force = [p](const Point<2> &, double t) { return unit<2>(1, -p.density * p.gravity * ramp(t, 0, 1)); };
+  bvp.stage_corners = {1.0}; // gravity, then the footing
   return bvp;
 }
 

@@ -92,6 +92,10 @@ struct BoundaryValueProblem
   /// Pseudo-times a load step must end on (the corners of a piecewise-linear load_time, where
   /// loading turns into holding or unloading), increasing [-].
   std::vector<double>                                       breakpoints;
+  /// Load times s where a load of the problem changes its rate (the end of a stage, e.g.
+  /// confinement, then compression from s = 1) [-]: a step's predictor never extrapolates
+  /// across one (LoadStepping::extrapolate).
+  std::vector<double>                                       stage_corners;
 };
 
 /// Newton-Raphson. Convergence on the residual force of the free degrees of freedom:
@@ -115,6 +119,14 @@ struct NewtonSettings
   /// the extrapolation uses; 0: plain Newton. For approximate tangents (DEM cells), whose
   /// Newton converges only linearly.
   unsigned int acceleration_memory       = 0;
+  /// Acceptance at the noise floor (default 0: off) [-]. The answers of some materials carry
+  /// noise (DEM cells relaxed to a tolerance), which puts a floor under ||r|| that no tangent
+  /// gets below. A step whose iteration reduced ||r|| by less than 10 % (stagnation) while
+  /// ||r|| <= stagnation_tolerance * ||f_int|| is accepted: the imbalance it leaves is part of
+  /// the next step's residual (equilibrium correction), so it does not accumulate. Residuals
+  /// under that bound never start the line search either: a rise there is noise, not
+  /// divergence, and backtracking would only spend material updates. Counted in RunResult.
+  double       stagnation_tolerance      = 0.0;
 };
 
 /// Adaptive pseudo-time stepping: halve (cut-back) on non-convergence, grow after easy steps.
@@ -126,6 +138,13 @@ struct LoadStepping
   double       growth_factor   = 1.5;  ///< applied after a step that took <= easy_iterations
   double       cutback_factor  = 0.5;
   unsigned int easy_iterations = 4;
+  /// Start each step's Newton iteration from the previous step's displacement increment,
+  /// scaled to the new step length, with the prescribed values put in place (linear
+  /// extrapolation, as Abaqus/Standard does by default), instead of from the tangent's
+  /// prediction at the committed state. Not across a corner of the load program (a reversal)
+  /// or a stage corner of the problem, nor after a checkpoint or a repartition (a restarted run has no previous increment, and
+  /// the uninterrupted run must take the same path).
+  bool         extrapolate     = false;
 };
 
 struct LinearSolverSettings
@@ -158,6 +177,10 @@ struct RunResult
   /// Converged steps whose convergence had to be confirmed by an assembly with exact material
   /// updates (some point had answered approximately), and how many of those confirmations failed.
   unsigned int exact_rechecks = 0, failed_rechecks = 0;
+  /// Steps accepted at the noise floor (NewtonSettings::stagnation_tolerance) and the largest
+  /// ||r|| / ||f_int|| among them.
+  unsigned int steps_accepted_at_stagnation = 0;
+  double       largest_accepted_residual    = 0.0;
   std::string  stop_reason;
 };
 
@@ -343,7 +366,13 @@ private:
   std::map<dealii::types::global_dof_index, Point<dim>> support_points_;
   double                                            force_scale_ = 0.0;
   unsigned int                                      rechecks_ = 0, failed_rechecks_ = 0;
+  unsigned int                                      stagnation_accepts_ = 0;
+  double                                            largest_accepted_residual_ = 0.0;
   unsigned int                                      steps_done_ = 0;
+  /// The last committed step's displacement increment and length (LoadStepping::extrapolate);
+  /// mutable because writing a checkpoint forgets it (see there). last_dt_ = 0: none.
+  mutable dealii::TrilinosWrappers::MPI::Vector     last_increment_;
+  mutable double                                    last_dt_ = 0.0;
   /// Weights of the last repartition (of every cell, on every rank), stored in checkpoints so that a restart recreates the same partition; empty:
   /// p4est's default (equal cell counts).
   std::map<std::string, unsigned int>               partition_weights_;

@@ -234,6 +234,7 @@ template <int dim>
 void QuasiStaticProblem<dim>::repartition(const std::map<std::string, unsigned int> &weights)
 {
   dealii::TimerOutput::Scope scope(timer_, "repartition and migration");
+  last_dt_ = 0.0; // the increment is numbered by the old partition's dofs
   using cell_iterator = typename dealii::Triangulation<dim>::cell_iterator;
   using CellStatus    = typename dealii::Triangulation<dim>::CellStatus;
   using VectorType    = dealii::TrilinosWrappers::MPI::Vector;
@@ -570,16 +571,42 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
   dealii::TrilinosWrappers::MPI::Vector du(owned_dofs_, communicator_), previous(solution_owned_);
   double r_prev = std::numeric_limits<double>::infinity(), r_first = 0;
   AndersonMixer<dealii::TrilinosWrappers::MPI::Vector> mixer(newton_.acceleration_memory);
+  bool after_corner = false;
+  for (const double b : problem_.breakpoints)
+    after_corner = after_corner || std::abs(time_ - b) <= 1e-9 * std::max(1.0, std::abs(b));
+  if (stepping_.extrapolate && last_dt_ > 0.0)
+    {
+      // A stage corner strictly between the start of the previous step and the end of this
+      // one, in load time: the two steps follow different load paths.
+      const double s0 = load_time(time_ - last_dt_), s2 = load_time(t_new);
+      for (const double c : problem_.stage_corners)
+        after_corner = after_corner || (c > std::min(s0, s2) + 1e-12 && c < std::max(s0, s2) - 1e-12);
+    }
+  const bool extrapolate = stepping_.extrapolate && last_dt_ > 0.0 && !after_corner;
   try
     {
       make_constraints(t_new, false);
-      for (unsigned int it = 0;; ++it)
+      unsigned int first = 0;
+      if (extrapolate)
+        {
+          // The predictor replaces iteration 0: the previous increment, scaled, with the
+          // prescribed increments of this step at the constrained dofs.
+          du = last_increment_;
+          du *= (t_new - time_) / last_dt_;
+          constraints_.distribute(du);
+          solution_owned_ += du;
+          solution_ = solution_owned_;
+          first     = 1;
+        }
+      for (unsigned int it = first;; ++it)
         {
           if (it == 1)
             make_constraints(t_new, true); // the prescribed values are in place from here on
-          const bool with_matrix = it == 0 || full_newton;
+          const bool with_matrix = it == first || full_newton;
           double     r           = assemble(t_new, with_matrix);
-          if (it >= 2 && newton_.line_search && r > (1 - 1e-4) * r_prev)
+          // Under the noise-floor bound a rise of ||r|| is noise: no backtracking there.
+          const bool in_noise_band = r <= newton_.stagnation_tolerance * force_scale_;
+          if (it >= 2 && newton_.line_search && r > (1 - 1e-4) * r_prev && !in_noise_band)
             {
               // Backtracking along the last Newton direction (Armijo on ||r||).
               double alpha = 1;
@@ -598,7 +625,12 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
           if (it >= 1)
             {
               double tol = std::max(newton_.absolute_tolerance, newton_.relative_tolerance * force_scale_);
-              if (r <= tol && any_approximate())
+              // At the noise floor: this iteration gained less than 10 % and ||r|| is under
+              // the stagnation bound (NewtonSettings::stagnation_tolerance).
+              const auto stagnated = [&](double res) {
+                return it >= 2 && res > 0.9 * r_prev && res <= newton_.stagnation_tolerance * force_scale_;
+              };
+              if ((r <= tol || stagnated(r)) && any_approximate())
                 {
                   // Converged on approximate material answers: confirm with exact updates only
                   // (points whose answer was exact reuse it), so that no approximation is ever
@@ -611,7 +643,7 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
                   r = assemble(t_new, with_matrix);
                   set_exact(false);
                   tol = std::max(newton_.absolute_tolerance, newton_.relative_tolerance * force_scale_);
-                  if (!(r <= tol))
+                  if (!(r <= tol || stagnated(r)))
                     ++failed_rechecks_;
                 }
               current_residuals_.push_back(r);
@@ -619,8 +651,23 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
                 r_first = r;
               pcout_ << "    Newton " << std::setw(2) << it << "  |r| = " << std::scientific
                      << std::setprecision(3) << r << "  (tol " << tol << ")" << std::defaultfloat << '\n';
-              if (r <= tol)
+              const bool accept_at_floor = !(r <= tol) && stagnated(r);
+              if (accept_at_floor)
                 {
+                  ++stagnation_accepts_;
+                  largest_accepted_residual_ = std::max(largest_accepted_residual_, r / force_scale_);
+                  pcout_ << "    accepted at the noise floor (|r| / |f_int| = " << std::setprecision(3)
+                         << r / force_scale_ << std::defaultfloat << ")\n";
+                }
+              if (r <= tol || accept_at_floor)
+                {
+                  if (stepping_.extrapolate)
+                    {
+                      last_increment_.reinit(solution_owned_, true); // today's layout: a repartition changes it
+                      last_increment_ = solution_owned_;
+                      last_increment_ -= committed_owned_;
+                      last_dt_ = t_new - time_;
+                    }
                   commit_step();
                   time_ = t_new;
                   return true;
@@ -771,6 +818,8 @@ RunResult QuasiStaticProblem<dim>::run()
     }
   result.exact_rechecks  = rechecks_;
   result.failed_rechecks = failed_rechecks_;
+  result.steps_accepted_at_stagnation = stagnation_accepts_;
+  result.largest_accepted_residual    = largest_accepted_residual_;
   result.completed  = time_ >= t_end * (1 - 1e-12);
   result.final_time = time_;
   if (result.completed)
@@ -1115,6 +1164,9 @@ template <int dim>
 void QuasiStaticProblem<dim>::save_checkpoint(const std::string &stem) const
 {
   dealii::TimerOutput::Scope scope(timer_, "checkpoint");
+  // A run restarted from here has no previous increment to extrapolate: the uninterrupted run
+  // forgets its own, so that both take the same path.
+  last_dt_ = 0.0;
   const unsigned int me = dealii::Utilities::MPI::this_mpi_process(communicator_);
   std::vector<char>  p;
   pack_value(p, std::uint32_t(dim));

@@ -71,7 +71,9 @@ KNOBS = {
     "time_step_factor": [(v, {("DEM cells/Numerics", "time step factor"): v}) for v in ("0.2", "0.05")],
     "newton_tolerance": [(v, {("Newton", "relative tolerance"): v}) for v in ("1e-2", "5e-3")],
     "load_step": [(v, step(v)) for v in ("0.2", "0.05")],
-    "tangent": [(v, {("DEM cells", "tangent"): v}) for v in ("network", "perturbation")],
+    "tangent": [(v, {("DEM cells", "tangent"): v}) for v in ("network", "perturbation", "secant")],
+    "stagnation_tolerance": [(v, {("Newton", "stagnation tolerance"): v}) for v in ("1e-2",)],
+    "extrapolate": [("true", {("Load stepping", "extrapolate"): "true"})],
     "tangent_answer_tolerance": [(v, {("DEM cells", "tangent answer tolerance"): v}) for v in ("1e-5", "1e-4")],
     "reuse_unchanged_increment": [("false", {("DEM cells", "reuse unchanged increment"): "false"})],
     "skip_strain_tolerance": [(v, {("DEM cells", "skip strain tolerance"): v,
@@ -85,7 +87,15 @@ KNOBS = {
     "combined": [("relax_3e-2+newton_1e-2", {("DEM cells", "relax stress tolerance"): "3e-2",
                                              ("Newton", "relative tolerance"): "1e-2"}),
                  ("relax_3e-2+newton_1e-2+step_0.2", {("DEM cells", "relax stress tolerance"): "3e-2",
-                                                      ("Newton", "relative tolerance"): "1e-2", **step("0.2")})],
+                                                      ("Newton", "relative tolerance"): "1e-2", **step("0.2")}),
+                 # the three Newton devices of the biaxial_512 case together
+                 ("secant+stagnation_1e-2+extrapolate", {("DEM cells", "tangent"): "secant",
+                                                         ("Newton", "stagnation tolerance"): "1e-2",
+                                                         ("Load stepping", "extrapolate"): "true"}),
+                 ("relax_3e-2+newton_1e-2+secant+extrapolate", {("DEM cells", "relax stress tolerance"): "3e-2",
+                                                                 ("Newton", "relative tolerance"): "1e-2",
+                                                                 ("DEM cells", "tangent"): "secant",
+                                                                 ("Load stepping", "extrapolate"): "true"})],
     "naive": [(v, {("DEM cells", "reuse unchanged increment"): "false",
                    ("DEM cells", "relax stress tolerance"): "0",
                    ("DEM cells", "relax unbalanced force tolerance"): "0",
@@ -101,7 +111,9 @@ AROUND_TRUTH = {
     "time_step_factor": ["0.2"],
     "newton_tolerance": ["1e-2"],
     "load_step": ["0.2"],
-    "tangent": ["network"],
+    "tangent": ["network", "secant"],
+    "extrapolate": ["true"],
+    "stagnation_tolerance": ["1e-2"],
     "tangent_answer_tolerance": ["1e-5"],
     "skip_strain_tolerance": ["1e-3"],
 }
@@ -234,7 +246,7 @@ def main():
 def chart(rows, numeric, front, title, path):
     fig, ax = plt.subplots(figsize=(6.8, 4.8))
     knobs = sorted({r["knob"] for r in rows})
-    markers = dict(zip(knobs, "osD^v<>phH*XdP8"))
+    markers = {k: "osD^v<>phH*XdP8"[i % 15] for i, k in enumerate(knobs)}  # repeats: colours differ
     for k in knobs:
         ks = [r for r in rows if r["knob"] == k]
         ax.scatter([r["wall_s"] for r in ks], [max(r["peak_error"], 1e-4) for r in ks], marker=markers[k],

@@ -360,6 +360,12 @@ struct SolverSection
                  "from the last m updates (least squares over their differences); 0: plain Newton. "
                  "For approximate tangents (DEM cells: network stiffness times one secant ratio), "
                  "with which Newton converges only linearly [-].");
+    app::declare(prm, "stagnation tolerance", "0", Double(0.0, 1.0),
+                 "Acceptance at the noise floor, off at 0: a step whose last iteration reduced ||r|| "
+                 "by less than 10 % while ||r|| <= this * ||f_int|| is accepted (DEM answers carry "
+                 "relaxation noise that no tangent gets below); its imbalance is part of the next "
+                 "step's residual, so it does not accumulate. Residuals under this bound never start "
+                 "the line search. Counted in summary.json (steps_accepted_at_stagnation) [-].");
     prm.leave_subsection();
     prm.enter_subsection("Load stepping");
     app::declare(prm, "initial step", "0.05", Double(1e-12), "First pseudo-time step [-] (the load program runs over t in [0, 2] or [0, max factor]).");
@@ -368,6 +374,10 @@ struct SolverSection
     app::declare(prm, "growth factor", "1.5", Double(1.0, 10.0), "Step multiplier after an easy step [-].");
     app::declare(prm, "cut-back factor", "0.5", Double(0.01, 0.99), "Step multiplier after a failed step [-].");
     app::declare(prm, "easy iterations", "4", Integer(1, 100), "A step converged in at most this many Newton iterations is easy [-].");
+    app::declare(prm, "extrapolate", "false", Bool(),
+                 "Predict each step from the previous step's displacement increment, scaled to the "
+                 "step length (linear extrapolation), instead of from the tangent at the committed "
+                 "state; not after a corner of the load program, a checkpoint or a repartition.");
     prm.leave_subsection();
     prm.enter_subsection("Linear solver");
     app::declare(prm, "type", "direct", Selection("direct|cg-amg|gmres-amg"),
@@ -394,10 +404,12 @@ struct SolverSection
     newton.line_search           = prm.get_bool("line search");
     newton.max_line_search_steps = prm.get_integer("line search steps");
     newton.acceleration_memory   = prm.get_integer("acceleration memory");
+    newton.stagnation_tolerance  = prm.get_double("stagnation tolerance");
     prm.leave_subsection();
     prm.enter_subsection("Load stepping");
     stepping.initial_step    = prm.get_double("initial step");
     stepping.minimum_step    = prm.get_double("minimum step");
+    stepping.extrapolate     = prm.get_bool("extrapolate");
     stepping.maximum_step    = prm.get_double("maximum step");
     stepping.growth_factor   = prm.get_double("growth factor");
     stepping.cutback_factor  = prm.get_double("cut-back factor");
@@ -923,6 +935,8 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       r.set("steps", static_cast<long>(result.steps));
       r.set("cutbacks", static_cast<long>(result.cutbacks));
       r.set("newton_iterations", static_cast<long>(result.newton_iterations));
+      r.set("steps_accepted_at_stagnation", static_cast<long>(result.steps_accepted_at_stagnation));
+      r.set("largest_accepted_residual", result.largest_accepted_residual);
       r.set("sign_convention", "history.csv: compression positive (soil mechanics); VTU stress: tension positive");
       if (problem_prm.type == "footing")
         {

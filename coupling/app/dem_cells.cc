@@ -49,12 +49,14 @@ void declare_dem_cells(ParameterHandler &prm)
           "Cundall damping alpha during the increment itself [-]. 0 (default): loading runs "
           "undamped. Not a material law (it is not a smooth function of the velocities, so it "
           "makes the cell's answer rough at small strains); a robustness knob to measure.");
-  declare(prm, "tangent", "scaled-network", Selection("network|scaled-network|perturbation"),
+  declare(prm, "tangent", "scaled-network", Selection("network|scaled-network|secant|perturbation"),
           "network: contact-network stiffness (springs, bridges' df/dgap, sliding contacts "
           "without tangential stiffness), the affine unrelaxed response; scaled-network: the "
           "same times the secant ratio measured along the increment (clamped to [0.02, 1]), "
-          "which follows relaxation and sliding; perturbation: finite differences of 6 extra "
-          "cell runs.");
+          "which follows relaxation and sliding; secant: the network stiffness corrected by rank "
+          "one so that it reproduces the stress change of the increment just run (Broyden), "
+          "the other directions unchanged, its stiffness along the increment kept within "
+          "[0.02, 1] of the network's; perturbation: finite differences of 6 extra cell runs.");
   declare(prm, "reuse unchanged increment", "true", dealii::Patterns::Bool(),
           "Exact shortcut: an update whose displacement-gradient increment is bit for bit the one "
           "of the answer the point holds returns that answer without running the cell (the DEM is "
@@ -151,6 +153,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   const std::string tangent = prm.get("tangent");
   settings->tangent = tangent == "network"          ? coupling::TangentKind::network
                     : tangent == "scaled-network"   ? coupling::TangentKind::scaled_network
+                    : tangent == "secant"           ? coupling::TangentKind::secant
                                                     : coupling::TangentKind::perturbation;
   dem::PeriodicCell prototype;
   prototype.material = parse_dem_material(prm);

@@ -5,6 +5,7 @@
 # CSV cannot print exactly (1.666666667, above t), which the restart's row filter must allow for.
 # The same again with step skipping on (a point answers steps from its tangent and its cell lags
 # behind by the skipped strain): that lag, and the skipping state, must survive the restart too.
+# And with predictor extrapolation and the secant tangent (below).
 # Usage: coupled_restart.sh meniscus prm
 set -eu
 meniscus="$1"; prm="$2"
@@ -17,6 +18,10 @@ printf 'set checkpoint interval = 5\n' >> "$work/case.prm"
 # at this tolerance, with the error gate open so that steps 5 and 6 follow skipped steps.
 sed -e "s|$work/out|$work/skip|" "$work/case.prm" > "$work/skip.prm"
 printf 'subsection DEM cells\nset skip strain tolerance = 3e-3\nset skip error tolerance = 1\nset maximum skipped steps = 2\nend\n' >> "$work/skip.prm"
+# And with the Newton devices of biaxial_512: steps 2-5 extrapolate the previous increment,
+# step 6 follows the checkpoint and must not (a restarted run has no previous increment).
+sed -e "s|$work/out|$work/extra|" "$work/case.prm" > "$work/extra.prm"
+printf 'subsection Load stepping\nset extrapolate = true\nend\nsubsection DEM cells\nset tangent = secant\nend\nsubsection Newton\nset stagnation tolerance = 5e-2\nend\n' >> "$work/extra.prm"
 check_restart() { # prm outdir
   "$meniscus" bvp "$1" > "$work/log1" 2>&1 || { cat "$work/log1"; exit 1; }
   cp "$2/history.csv" "$work/uninterrupted.csv"
@@ -30,10 +35,11 @@ check_restart() { # prm outdir
 check_restart "$work/skip.prm" "$work/skip"
 skipped=$(grep -o '"point_steps_skipped": [0-9]*' "$work/uninterrupted.json" | grep -o '[0-9]*$' || true)
 [ "${skipped:-0}" -ge 4 ] || { echo "FAIL: expected skipped steps, got '${skipped:-none}'"; cat "$work/uninterrupted.json"; exit 1; }
+check_restart "$work/extra.prm" "$work/extra"
 check_restart "$work/case.prm" "$work/out"
 # a damaged checkpoint (the only set) is refused with exit code 2, naming it
 for f in "$work/out"/checkpoint-*.checkpoint; do head -c 100 "$f" > "$f.cut"; mv "$f.cut" "$f"; done
 set +e; "$meniscus" bvp "$work/case.prm" --restart > "$work/log3" 2>&1; rc=$?; set -e
 [ "$rc" = 2 ] || { echo "FAIL: damaged checkpoint gave exit $rc"; cat "$work/log3"; exit 1; }
 grep -q "checkpoint-000005.0.checkpoint is truncated" "$work/log3" || { echo "FAIL: message"; cat "$work/log3"; exit 1; }
-echo "ok: restart reproduces the uninterrupted history (with and without step skipping); damaged checkpoint refused"
+echo "ok: restart reproduces the uninterrupted history (plain, with step skipping, with extrapolation and the secant tangent); damaged checkpoint refused"

@@ -300,3 +300,31 @@ TEST(DemMaterialPoint, SkippingIsGatedByTheErrorIndicatorAndTheStrain)
   const auto b = restored.update(compression(5e-4));
   EXPECT_EQ((a.stress - b.stress).norm(), 0.0);
 }
+
+TEST(DemMaterialPoint, SecantTangentReproducesTheIncrementJustRun)
+{
+  // The secant tangent is the network stiffness corrected so that C : sym(H) is the stress
+  // change the cell has just produced, from the committed state, as long as the stiffness
+  // along H lies within the bounds of dem::secant_update (checked here independently).
+  auto s     = std::make_shared<DemPointSettings>(*settings());
+  s->tangent = TangentKind::secant;
+  DemMaterialPoint mp(s, dem::testing::loaded_packing());
+  const dem::Mat3 s0 = mp.committed_cell().stress();
+  mp.update(compression(1e-4));
+  const dem::Mat3 s1 = mp.last_response().stress;
+  const dem::Mat6 C  = mp.last_response().tangent;
+  const dem::Mat6 N  = dem::network_stiffness(mp.trial_cell());
+  Eigen::Matrix<double, 6, 1> e, ds;
+  e << 0, -1e-4, 0, 0, 0, 0.15e-4;
+  const dem::Mat3 d = 0.5 * ((s1 - s0) + (s1 - s0).transpose());
+  for (int p = 0; p < 6; ++p)
+    ds[p] = d(dem::voigt_i[p], dem::voigt_j[p]);
+  const Eigen::Matrix<double, 6, 1> We = (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 2, 2, 2).finished().cwiseProduct(e);
+  const double network_along  = We.dot(N * e) / We.dot(e);
+  const double measured_along = We.dot(ds) / We.dot(e);
+  ASSERT_GT(measured_along, 0.02 * network_along); // compression of a loaded packing stiffens it
+  ASSERT_LT(measured_along, network_along);        // relaxation makes it softer than affine
+  EXPECT_LT((C * e - ds).norm(), 1e-9 * ds.norm());
+  // and it is not the plain network stiffness, which misses the relaxed change
+  EXPECT_GT((N * e - ds).norm(), 1e-3 * ds.norm());
+}

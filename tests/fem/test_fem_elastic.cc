@@ -232,4 +232,144 @@ TEST(LoadProgram, AnElasticBiaxialUnloadedToTheConfinedStateIsThere)
   ASSERT_EQ(rows.count(2.75), 1u);
   EXPECT_NEAR(rows[2.75][2], confined + 0.25 * (loaded - confined), 1e-8 * loaded);
 }
+
+/// Linear elasticity plus a deterministic jitter of the stress, as DEM answers relaxed to a
+/// tolerance have: delta * p_ref * sin(1e9 * (a . H)) on the diagonal, a non-smooth function of
+/// the increment on any scale Newton resolves. No tangent gets ||r|| below what it puts there.
+class JitteryElastic : public LinearElasticMaterial
+{
+public:
+  JitteryElastic(double amplitude)
+    : LinearElasticMaterial(E, nu)
+    , amplitude_(amplitude)
+  {}
+  MaterialResponse update(const Tensor<2, 3> &H) override
+  {
+    MaterialResponse r = LinearElasticMaterial::update(H);
+    const double     j = amplitude_ * std::sin(1e9 * (H[0][0] + 1.7 * H[1][1] + 2.3 * H[0][1]));
+    for (unsigned int i = 0; i < 3; ++i)
+      r.stress[i][i] += j;
+    return r;
+  }
+  std::unique_ptr<MaterialPoint> clone() const override { return std::make_unique<JitteryElastic>(*this); }
+
+private:
+  double amplitude_;
+};
+
+/// Newton on a noisy material: with a tolerance under the noise floor it cannot converge; with
+/// the stagnation tolerance above it, every step is accepted at the floor and the answer is the
+/// closed-form elastic biaxial within what the accepted imbalance allows.
+TEST(NoiseFloor, StagnatedStepsAreAcceptedUnderTheBoundAndOnlyThere)
+{
+  CompressionTestParameters p;
+  p.cells_across = 2, p.cells_high = 4, p.refinements = 0, p.final_axial_strain = 0.01;
+  p.confining_pressure = 1e5;
+  const double jitter = 300.0; // [Pa]: 3e-3 of p; the floor it makes: up to 4.7e-3 of ||f_int|| (measured)
+  const auto material = [jitter](const Point<2> &) { return std::make_unique<JitteryElastic>(jitter); };
+  LoadStepping s;
+  s.initial_step = s.maximum_step = 0.5;
+  s.minimum_step = 0.1;
+  NewtonSettings n;
+  n.relative_tolerance = 1e-6;
+  n.absolute_tolerance = 1e-9;
+  {
+    QuasiStaticProblem<2> strict(MPI_COMM_WORLD, compression_test<2>(p, material), 2, n, s, {}, quiet());
+    const auto r = strict.run();
+    EXPECT_FALSE(r.completed); // the floor is real: no step below it
+    EXPECT_EQ(r.steps_accepted_at_stagnation, 0u);
+  }
+  n.stagnation_tolerance = 1e-2;
+  QuasiStaticProblem<2> tolerant(MPI_COMM_WORLD, compression_test<2>(p, material), 2, n, s, {}, quiet());
+  std::map<double, std::vector<double>> rows;
+  tolerant.on_step = [&](double t) { rows[t] = compression_history_row(tolerant, p, tolerant.load_time(t)); };
+  const auto r = tolerant.run();
+  ASSERT_TRUE(r.completed);
+  EXPECT_EQ(r.cutbacks, 0u);
+  EXPECT_EQ(r.steps_accepted_at_stagnation, r.steps); // none met 1e-6 ...
+  EXPECT_LE(r.largest_accepted_residual, 1e-2);       // ... each was accepted under the bound
+  EXPECT_GT(r.largest_accepted_residual, 1e-6);
+  // The end state (t = 2: axial strain e) against the closed form of the elastic biaxial. The
+  // accepted imbalance is at most 1e-2 of ||f_int|| and the jitter 3e-3 of p: the axial stress
+  // is off by their sum at most.
+  const double lambda = E * nu / ((1 + nu) * (1 - 2 * nu)), mu = E / (2 * (1 + nu)), pc = p.confining_pressure;
+  const double e = p.final_axial_strain, exx = (-pc + lambda * e) / (lambda + 2 * mu);
+  const double loaded = -(lambda * (exx - e) - 2 * mu * e);
+  ASSERT_EQ(rows.count(2.0), 1u);
+  EXPECT_NEAR(rows[2.0][2], loaded, (1e-2 + jitter / pc) * loaded);
+}
+
+/// Linear elasticity that reports twice its stiffness as the tangent: the tangent's predictor
+/// of a step then misses half the increment, the previous increment (on a linear path) none.
+class StiffTangentElastic : public LinearElasticMaterial
+{
+public:
+  StiffTangentElastic()
+    : LinearElasticMaterial(E, nu)
+  {}
+  MaterialResponse update(const Tensor<2, 3> &H) override
+  {
+    MaterialResponse r = LinearElasticMaterial::update(H);
+    r.tangent *= 2.0;
+    return r;
+  }
+  std::unique_ptr<MaterialPoint> clone() const override { return std::make_unique<StiffTangentElastic>(*this); }
+};
+
+/// Linear extrapolation of the previous increment predicts a linear path exactly, and is not
+/// carried across a reversal of the load program or a stage corner of the problem, where the
+/// tangent's predictor takes over.
+TEST(Extrapolation, PredictsALinearPathAndStopsAtCorners)
+{
+  CompressionTestParameters p;
+  p.cells_across = 2, p.cells_high = 4, p.refinements = 0, p.final_axial_strain = 0.01;
+  p.confining_pressure = 1e5;
+  const auto material = [](const Point<2> &) { return std::make_unique<StiffTangentElastic>(); };
+  NewtonSettings n = tight_newton();
+  n.max_iterations = 100; // the halved predictor converges linearly (factor 1/2)
+  // |r| after the predictor of each step
+  auto first_residuals = [&](const BoundaryValueProblem<2> &bvp, LoadStepping s, bool extrapolate) {
+    s.extrapolate = extrapolate;
+    QuasiStaticProblem<2> problem(MPI_COMM_WORLD, bvp, 1, n, s, {}, quiet());
+    EXPECT_TRUE(problem.run().completed);
+    std::vector<double> r;
+    for (const auto &h : problem.residual_history())
+      r.push_back(h.front());
+    return r;
+  };
+  {
+    // Within the confinement stage (s < 1: tractions only, where the tangent's predictor is
+    // off by half): up to s = 0.8, back to 0.4.
+    auto bvp        = compression_test<2>(p, material);
+    bvp.end_time    = 1.2;
+    bvp.load_time   = [](double t) { return t <= 0.8 ? t : 1.6 - t; };
+    bvp.breakpoints = {0.8};
+    LoadStepping s;
+    s.initial_step = s.maximum_step = 0.2; // t = 0.2, ..., 0.8 (the corner), 1.0, 1.2
+    const auto plain = first_residuals(bvp, s, false), extra = first_residuals(bvp, s, true);
+    ASSERT_EQ(plain.size(), 6u);
+    ASSERT_EQ(extra.size(), 6u);
+    EXPECT_EQ(extra[0], plain[0]); // nothing to extrapolate yet
+    for (int k : {1, 2, 3, 5})     // steps that continue the previous one's path
+      {
+        EXPECT_GT(plain[k], 0.1 * plain[0]) << "step " << k + 1;
+        EXPECT_LT(extra[k], 1e-6 * plain[k]) << "step " << k + 1;
+      }
+    // Step 5 reverses the load: both runs predict it with the tangent, from the same state
+    // (converged to 1e-11 of the internal force).
+    EXPECT_NEAR(extra[4], plain[4], 1e-6 * plain[4]);
+  }
+  {
+    // The stage corner at s = 1 (confinement, then compression): the step that starts there
+    // is predicted by the tangent, which is exact for the displacement-driven compression.
+    LoadStepping s;
+    s.initial_step = s.maximum_step = 0.5;
+    const auto bvp   = compression_test<2>(p, material);
+    const auto plain = first_residuals(bvp, s, false), extra = first_residuals(bvp, s, true);
+    ASSERT_EQ(extra.size(), 4u);
+    EXPECT_LT(extra[1], 1e-6 * plain[1]); // step 2 extrapolates step 1 (both confinement)
+    EXPECT_LT(plain[2], 1e-6 * plain[0]);
+    EXPECT_NEAR(extra[2], plain[2], 1e-6 * plain[0]); // step 3 starts at the corner: not extrapolated
+  }
+}
 } // namespace

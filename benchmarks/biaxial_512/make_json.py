@@ -36,6 +36,8 @@ j = {
     "updates_answered_from_tangent": c["updates_answered_from_tangent"],
     "exact_rechecks": c["exact_rechecks"],
     "failed_rechecks": c["failed_rechecks"],
+    "steps_accepted_at_stagnation": r.get("steps_accepted_at_stagnation", 0),
+    "largest_accepted_residual": r.get("largest_accepted_residual", 0.0),
     "peak_axial_stress_Pa": peak_row[axial],
     "axial_strain_at_peak": peak_row[strain],
     "final_axial_strain": data[-1][strain] if data else 0.0,

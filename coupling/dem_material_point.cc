@@ -48,9 +48,9 @@ dem::Mat3 symmetric_part(const dem::Mat3 &m)
 }
 
 /// The components of m in Voigt order (xx yy zz yz xz xy; the upper triangle, tensor shears).
-Eigen::Matrix<double, 6, 1> voigt(const dem::Mat3 &m)
+dem::Vec6 voigt(const dem::Mat3 &m)
 {
-  Eigen::Matrix<double, 6, 1> v;
+  dem::Vec6 v;
   for (int p = 0; p < 6; ++p)
     v[p] = m(dem::voigt_i[p], dem::voigt_j[p]);
   return v;
@@ -65,7 +65,7 @@ double largest_strain(const dem::Mat3 &d)
 /// so the shear components enter as they are, not doubled.
 dem::Mat3 plus_tangent(const dem::HomogenizedResponse &r, const dem::Mat3 &d)
 {
-  const Eigen::Matrix<double, 6, 1> ds = r.tangent * voigt(symmetric_part(d));
+  const dem::Vec6 ds = r.tangent * voigt(symmetric_part(d));
   dem::Mat3 s = r.stress;
   for (int p = 0; p < 6; ++p)
     {
@@ -234,12 +234,11 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
                          voigt(symmetric_part(trial_response_.stress - cell_response_.stress)));
   if (settings_->tangent == TangentKind::scaled_network && !trial_response_.fallback)
     {
-      const Eigen::Matrix<double, 6, 1> e  = voigt(symmetric_part(G));
-      const Eigen::Matrix<double, 6, 1> ds = voigt(trial_response_.stress - cell_response_.stress);
-      // energy products with shear counted twice (tensor double contraction)
-      const Eigen::Matrix<double, 6, 1> w = (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 2, 2, 2).finished();
-      const double predicted = e.cwiseProduct(w).dot(trial_response_.tangent * e);
-      const double measured  = e.cwiseProduct(w).dot(ds);
+      const dem::Vec6 e  = voigt(symmetric_part(G));
+      const dem::Vec6 ds = voigt(trial_response_.stress - cell_response_.stress);
+      const dem::Vec6 We = dem::energy_weighted(e);
+      const double predicted = We.dot(trial_response_.tangent * e);
+      const double measured  = We.dot(ds);
       // Below ~1e-7 strain the measured change is DEM noise: keep the committed ratio.
       if (e.norm() > 1e-7 && predicted > 0.0)
         trial_alpha_ = std::clamp(measured / predicted, 0.02, 1.0);

@@ -29,17 +29,16 @@ void add_outer(Mat6 &C, double k, const Vec3 &a, const Vec3 &b, const Vec3 &c, c
 }
 } // namespace
 
-Mat6 secant_update(const Mat6 &C, const Eigen::Matrix<double, 6, 1> &e, const Eigen::Matrix<double, 6, 1> &ds,
-                   double floor, double min_strain)
+Mat6 secant_update(const Mat6 &C, const Vec6 &e, const Vec6 &ds, double floor, double min_strain)
 {
-  const Eigen::Matrix<double, 6, 1> We = (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 2, 2, 2).finished().cwiseProduct(e);
+  const Vec6   We = energy_weighted(e);
   const double ee        = e.dot(We);
   const double predicted = We.dot(C * e) / ee;
   if (!(e.norm() > min_strain) || !(predicted > 0.0))
     return C;
   const double measured = We.dot(ds) / ee;
   const double bounded  = std::clamp(measured, floor * predicted, predicted);
-  const Eigen::Matrix<double, 6, 1> target = ds + (bounded - measured) * e;
+  const Vec6   target = ds + (bounded - measured) * e;
   return C + (target - C * e) * We.transpose() / ee;
 }
 

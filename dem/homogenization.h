@@ -11,6 +11,14 @@
 namespace meniscus::dem
 {
 using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+/// W e with W = diag(1, 1, 1, 2, 2, 2): for Voigt vectors with tensor shears (the convention of
+/// HomogenizedResponse::tangent), a : e = a . (W e), the shear components counting twice.
+inline Vec6 energy_weighted(const Vec6 &e)
+{
+  return e.cwiseProduct((Vec6() << 1, 1, 1, 2, 2, 2).finished());
+}
 
 struct HomogenizationSettings
 {
@@ -70,8 +78,7 @@ Mat6 network_stiffness(const PeriodicCell &cell);
 /// measurement never makes the operator singular or stiffer than C along e. Returns C unchanged
 /// when |e| <= min_strain (the change of the cell is then its relaxation noise) or when C is
 /// not positive along e. e: strain increment (tensor shears) [-]; ds: stress increment [Pa].
-Mat6 secant_update(const Mat6 &C, const Eigen::Matrix<double, 6, 1> &e, const Eigen::Matrix<double, 6, 1> &ds,
-                   double floor = 0.02, double min_strain = 1e-7);
+Mat6 secant_update(const Mat6 &C, const Vec6 &e, const Vec6 &ds, double floor = 0.02, double min_strain = 1e-7);
 
 /// Fabric anisotropy a = sqrt(3/2 a':a') with a' = 15/2 dev(<n (x) n>) over contacts [-]
 /// (second-order spherical-harmonic fit of the contact-normal density).

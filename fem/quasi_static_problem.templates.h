@@ -136,8 +136,9 @@ void QuasiStaticProblem<dim>::distribute()
         boundary_dofs_[{b, c}] = dealii::DoFTools::extract_boundary_dofs(dof_handler_, mask, {b});
       }
 
-  for (auto *v : {&rhs_, &unconstrained_residual_, &internal_force_, &solution_owned_, &committed_owned_})
+  for (auto *v : {&rhs_, &unconstrained_residual_, &internal_force_, &solution_owned_, &committed_owned_, &last_increment_})
     v->reinit(owned_dofs_, communicator_);
+  last_dt_ = 0.0; // a previous increment is numbered by the dofs it was computed on
   solution_.reinit(owned_dofs_, relevant_dofs_, communicator_);
   increment_.reinit(owned_dofs_, relevant_dofs_, communicator_);
 
@@ -234,7 +235,6 @@ template <int dim>
 void QuasiStaticProblem<dim>::repartition(const std::map<std::string, unsigned int> &weights)
 {
   dealii::TimerOutput::Scope scope(timer_, "repartition and migration");
-  last_dt_ = 0.0; // the increment is numbered by the old partition's dofs
   using cell_iterator = typename dealii::Triangulation<dim>::cell_iterator;
   using CellStatus    = typename dealii::Triangulation<dim>::CellStatus;
   using VectorType    = dealii::TrilinosWrappers::MPI::Vector;
@@ -663,7 +663,6 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
                 {
                   if (stepping_.extrapolate)
                     {
-                      last_increment_.reinit(solution_owned_, true); // today's layout: a repartition changes it
                       last_increment_ = solution_owned_;
                       last_increment_ -= committed_owned_;
                       last_dt_ = t_new - time_;

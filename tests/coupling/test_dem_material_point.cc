@@ -314,12 +314,12 @@ TEST(DemMaterialPoint, SecantTangentReproducesTheIncrementJustRun)
   const dem::Mat3 s1 = mp.last_response().stress;
   const dem::Mat6 C  = mp.last_response().tangent;
   const dem::Mat6 N  = dem::network_stiffness(mp.trial_cell());
-  Eigen::Matrix<double, 6, 1> e, ds;
+  dem::Vec6 e, ds;
   e << 0, -1e-4, 0, 0, 0, 0.15e-4;
   const dem::Mat3 d = 0.5 * ((s1 - s0) + (s1 - s0).transpose());
   for (int p = 0; p < 6; ++p)
     ds[p] = d(dem::voigt_i[p], dem::voigt_j[p]);
-  const Eigen::Matrix<double, 6, 1> We = (Eigen::Matrix<double, 6, 1>() << 1, 1, 1, 2, 2, 2).finished().cwiseProduct(e);
+  const dem::Vec6 We = dem::energy_weighted(e);
   const double network_along  = We.dot(N * e) / We.dot(e);
   const double measured_along = We.dot(ds) / We.dot(e);
   ASSERT_GT(measured_along, 0.02 * network_along); // compression of a loaded packing stiffens it

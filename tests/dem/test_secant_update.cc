@@ -3,6 +3,8 @@
 // bounds the stiffness along the increment.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "dem/homogenization.h"
 
 using namespace meniscus::dem;

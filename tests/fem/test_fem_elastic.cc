@@ -236,6 +236,8 @@ TEST(LoadProgram, AnElasticBiaxialUnloadedToTheConfinedStateIsThere)
 /// Linear elasticity plus a deterministic jitter of the stress, as DEM answers relaxed to a
 /// tolerance have: delta * p_ref * sin(1e9 * (a . H)) on the diagonal, a non-smooth function of
 /// the increment on any scale Newton resolves. No tangent gets ||r|| below what it puts there.
+/// The reported tangent is twice the stiffness, as approximate DEM tangents are too stiff:
+/// Newton then halves ||r|| per iteration until it meets the floor.
 class JitteryElastic : public LinearElasticMaterial
 {
 public:
@@ -249,6 +251,7 @@ public:
     const double     j = amplitude_ * std::sin(1e9 * (H[0][0] + 1.7 * H[1][1] + 2.3 * H[0][1]));
     for (unsigned int i = 0; i < 3; ++i)
       r.stress[i][i] += j;
+    r.tangent *= 2.0;
     return r;
   }
   std::unique_ptr<MaterialPoint> clone() const override { return std::make_unique<JitteryElastic>(*this); }
@@ -265,7 +268,7 @@ TEST(NoiseFloor, StagnatedStepsAreAcceptedUnderTheBoundAndOnlyThere)
   CompressionTestParameters p;
   p.cells_across = 2, p.cells_high = 4, p.refinements = 0, p.final_axial_strain = 0.01;
   p.confining_pressure = 1e5;
-  const double jitter = 300.0; // [Pa]: 3e-3 of p; the floor it makes: up to 4.7e-3 of ||f_int|| (measured)
+  const double jitter = 300.0; // [Pa]: 3e-3 of p; the floor it makes: up to 6.0e-3 of ||f_int|| (measured)
   const auto material = [jitter](const Point<2> &) { return std::make_unique<JitteryElastic>(jitter); };
   LoadStepping s;
   s.initial_step = s.maximum_step = 0.5;
@@ -289,6 +292,13 @@ TEST(NoiseFloor, StagnatedStepsAreAcceptedUnderTheBoundAndOnlyThere)
   EXPECT_EQ(r.steps_accepted_at_stagnation, r.steps); // none met 1e-6 ...
   EXPECT_LE(r.largest_accepted_residual, 1e-2);       // ... each was accepted under the bound
   EXPECT_GT(r.largest_accepted_residual, 1e-6);
+  // ... and only once Newton had stagnated: the accepting iteration gained less than 10 %
+  // (before the floor, each iteration halves ||r||).
+  for (const auto &h : tolerant.residual_history())
+    {
+      ASSERT_GE(h.size(), 2u);
+      EXPECT_GT(h.back(), 0.9 * h[h.size() - 2]);
+    }
   // The end state (t = 2: axial strain e) against the closed form of the elastic biaxial. The
   // accepted imbalance is at most 1e-2 of ||f_int|| and the jitter 3e-3 of p: the axial stress
   // is off by their sum at most.

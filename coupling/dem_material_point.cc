@@ -281,6 +281,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
     }
   dem_update_stats().wall_s.push_back(trial_wall_);
   dem_update_stats().steps.push_back(static_cast<double>(trial_response_.steps));
+  dem_update_stats().largest_cell_grains = std::max(dem_update_stats().largest_cell_grains, trial_.grains.size());
   return answer();
 }
 
@@ -432,7 +433,8 @@ std::vector<std::string> DemMaterialPoint::field_names() const
   return {"solid_fraction [-]", "coordination [-]", "liquid_bonds_per_grain [-]", "n_bridges [-]",
           "capillary_share_of_p [-]", "fabric_anisotropy [-]", "dem_steps [-]", "update_wall_time [s]",
           "fallback_tangent [-]", "dem_runs [-]", "reused_answers [-]", "tangent_answers [-]",
-          "step_dem_wall_time [s]", "water_content [-]", "skipped_steps [-]", "tangent_error_indicator [-]"};
+          "step_dem_wall_time [s]", "water_content [-]", "skipped_steps [-]", "tangent_error_indicator [-]",
+          "grains [-]"};
 }
 
 std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, const dem::HomogenizedResponse &r,
@@ -444,7 +446,7 @@ std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, cons
           std::abs(p) > 0 ? dem::mean_pressure(c.stress_capillary()) / p : 0.0, dem::fabric_anisotropy(c),
           double(r.steps), wall, r.fallback ? 1.0 : 0.0, n_dem_runs_, n_reused_, n_tangent_answers_,
           committed_cost_, c.water.content, n_skipped_steps_,
-          std::isfinite(indicator_) ? indicator_ : -1.0};
+          std::isfinite(indicator_) ? indicator_ : -1.0, n};
 }
 
 std::vector<double> DemMaterialPoint::field_values() const

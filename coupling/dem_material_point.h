@@ -182,6 +182,9 @@ struct DemUpdateStats
   /// Error indicator of each forced re-check: a step skipped but for the count of steps
   /// skipped in a row, i.e. the measured error of one more skipped answer.
   std::vector<double> recheck_errors;
+  /// Most grains of any cell after a DEM run: above the packing's size when a flattened cell
+  /// was replicated (dem::PeriodicCell::max_grains).
+  std::size_t largest_cell_grains = 0;
 };
 DemUpdateStats &dem_update_stats();
 

@@ -572,8 +572,15 @@ void PeriodicCell::rebuild_neighbours()
     }
 
   // 3. History of the old list, keyed in the new basis: n' = M^-1 n + w_j - w_i.
-  std::vector<std::pair<std::uint64_t, std::size_t>> old_keys;
-  old_keys.reserve(pairs_.size());
+  struct History
+  {
+    std::int64_t i, j;
+    std::array<long, 3> n;
+    std::size_t old; ///< index in the old list
+    bool flipped;    ///< i and j swapped since: the spring points the other way
+  };
+  std::vector<History> history;
+  history.reserve(pairs_.size());
   for (std::size_t p = 0; p < pairs_.size(); ++p)
     {
       const Pair &P = pairs_[p];
@@ -589,9 +596,47 @@ void PeriodicCell::rebuild_neighbours()
           representable &= std::abs(n[k]) <= 7;
         }
       if (representable)
-        old_keys.emplace_back(pair_key(P.i, P.j, n), p);
+        history.push_back({P.i, P.j, n, p, false});
+      else if (P.state & Pair::has_bridge && p < bridges_.size())
+        {
+          water.free += bridges_[p].volume; // a bridge this far apart has broken long since
+          ++water.ruptured;
+        }
     }
-  std::sort(old_keys.begin(), old_keys.end());
+
+  // 4. A cell thinner than the interaction cut-off along a lattice vector is doubled along it,
+  //    as long as max_grains allows (see replicate_if_thin()).
+  replicate_if_thin([&history](std::size_t n_old, int axis) {
+    const std::size_t count = history.size();
+    for (std::size_t e = 0; e < count; ++e)
+      for (long copy = 1; copy >= 0; --copy)
+        {
+          // Copy `copy` of i sits at x_i + copy a; its partner j + n a is the copy
+          // (copy + n) mod 2 of j, in the image floor((copy + n) / 2) of the doubled vector.
+          History h = history[e];
+          const long m = copy + h.n[axis];
+          const long q = ((m % 2) + 2) % 2;
+          h.i += copy * static_cast<std::int64_t>(n_old);
+          h.j += q * static_cast<std::int64_t>(n_old);
+          h.n[axis] = (m - q) / 2;
+          if (h.i > h.j)
+            {
+              std::swap(h.i, h.j);
+              for (auto &c : h.n)
+                c = -c;
+              h.flipped = !h.flipped;
+            }
+          if (copy == 1)
+            history.push_back(h);
+          else
+            history[e] = h;
+        }
+  });
+
+  std::vector<std::pair<std::uint64_t, std::size_t>> keys(history.size());
+  for (std::size_t e = 0; e < history.size(); ++e)
+    keys[e] = {pair_key(history[e].i, history[e].j, history[e].n), e};
+  std::sort(keys.begin(), keys.end());
   std::vector<Pair>   old_pairs   = std::move(pairs_);
   std::vector<Bridge> old_bridges = std::move(bridges_);
   pairs_.clear();
@@ -601,49 +646,89 @@ void PeriodicCell::rebuild_neighbours()
 
   if (material.capillary)
     bridges_.assign(pairs_.size(), Bridge{});
-  std::vector<char> transferred(old_pairs.size(), 0);
+  std::vector<char> transferred(history.size(), 0);
   for (std::size_t p = 0; p < pairs_.size(); ++p)
     {
       Pair &P = pairs_[p];
       const auto c = shift_components(P.shift);
       const auto key = pair_key(P.i, P.j, {c[0], c[1], c[2]});
-      auto it = std::lower_bound(old_keys.begin(), old_keys.end(), std::make_pair(key, std::size_t(0)));
-      if (it != old_keys.end() && it->first == key)
+      auto it = std::lower_bound(keys.begin(), keys.end(), std::make_pair(key, std::size_t(0)));
+      if (it != keys.end() && it->first == key)
         {
-          const Pair &O = old_pairs[it->second];
+          const History &H = history[it->second];
+          const Pair    &O = old_pairs[H.old];
           P.state = O.state;
-          P.u_t   = O.u_t;
-          if (material.capillary && it->second < old_bridges.size())
-            bridges_[p] = old_bridges[it->second];
+          P.u_t   = H.flipped ? Vec3(-O.u_t) : O.u_t;
+          if (material.capillary && H.old < old_bridges.size())
+            bridges_[p] = old_bridges[H.old];
           transferred[it->second] = 1;
         }
     }
   // A bridge that found no pair is beyond the search range, hence beyond its rupture distance:
   // its water goes back to the free water rather than vanishing.
-  for (std::size_t p = 0; p < old_bridges.size(); ++p)
-    if (!transferred[p] && (old_pairs[p].state & Pair::has_bridge))
+  for (std::size_t e = 0; e < history.size(); ++e)
+    if (!transferred[e] && (old_pairs[history[e].old].state & Pair::has_bridge) && history[e].old < old_bridges.size())
       {
-        water.free += old_bridges[p].volume;
+        water.free += old_bridges[history[e].old].volume;
         ++water.ruptured;
       }
   ++n_rebuilds_;
+}
+
+double PeriodicCell::height(int k) const
+{
+  return volume() / h.col((k + 1) % 3).cross(h.col((k + 2) % 3)).norm();
+}
+
+template <class RemapPairs>
+void PeriodicCell::replicate_if_thin(RemapPairs &&remap_pairs)
+{
+  const double cut = 2.0 * r_max_ + range_ + skin_;
+  for (;;)
+    {
+      int thin = 0;
+      for (int k = 1; k < 3; ++k)
+        if (height(k) < height(thin))
+          thin = k;
+      const std::size_t n = grains.size();
+      if (!(height(thin) < cut) || 2 * n > max_grains)
+        return;
+      // The doubled cell holds the same infinite periodic packing, so every force, the
+      // stress and the tangent stay what they were; only the period along a doubles.
+      const Vec3 a = h.col(thin);
+      auto twice = [n](auto &v) {
+        v.reserve(2 * n);
+        for (std::size_t i = 0; i < n; ++i)
+          v.push_back(v[i]);
+      };
+      Grains &g = grains;
+      twice(g.x), twice(g.v), twice(g.w), twice(g.f), twice(g.t);
+      twice(g.r), twice(g.m), twice(g.inv_m), twice(g.inv_inertia);
+      for (std::size_t i = n; i < 2 * n; ++i)
+        g.x[i] += a;
+      h.col(thin) = 2.0 * a;
+      remap_pairs(n, thin);
+      // Water is extensive: the doubled cell holds twice of it, at the same content and share.
+      water.total *= 2.0;
+      water.free *= 2.0;
+    }
 }
 
 void PeriodicCell::build_list()
 {
   const std::size_t n = grains.size();
   const double cut = 2.0 * r_max_ + range_ + skin_;
-  const double vol = volume();
   int nb[3];
   for (int k = 0; k < 3; ++k)
     {
-      const double height = vol / h.col((k + 1) % 3).cross(h.col((k + 2) % 3)).norm();
-      if (height < cut)
-        throw RunError("periodic cell too thin: height " + std::to_string(height) +
-                       " m along lattice vector " + std::to_string(k) +
-                       " is below the interaction cut-off " + std::to_string(cut) +
-                       " m (largest diameter + bridge range + skin); use more grains");
-      nb[k] = static_cast<int>(std::min(64.0, height / cut)); // in double: height / cut may exceed any int
+      const double hk = height(k);
+      if (hk < cut)
+        throw RunError("periodic cell too thin: height " + std::to_string(hk) + " m along lattice vector " +
+                       std::to_string(k) + " is below the interaction cut-off " + std::to_string(cut) +
+                       " m (largest diameter + bridge range + skin) with " + std::to_string(grains.size()) +
+                       " grains (at most " + std::to_string(max_grains) +
+                       " by replication); use more grains or allow more replication");
+      nb[k] = static_cast<int>(std::min(64.0, hk / cut)); // in double: height / cut may exceed any int
     }
   const Mat3 hinv = h.inverse();
   std::vector<int> bin_of(n);

@@ -193,6 +193,16 @@ public:
   double     skin_factor   = 0.15;     ///< Verlet skin as a fraction of the mean diameter [-]
   bool       kinetic_stress = false;   ///< add -sum m v v / V to the stress
   bool       compute_stiffness = true; ///< accumulate contact_stiffness() (needed by servos)
+  /// Replication of a cell that has become too thin (a setting, not saved with the state).
+  /// 0 (the default): a lattice height below the interaction cut-off (largest diameter +
+  /// bridge range + skin) is a RunError. Otherwise, while the cell has at most max_grains / 2
+  /// grains, a neighbour rebuild that finds such a height doubles the cell along that lattice
+  /// vector: each grain gets a copy shifted by the vector, with its velocities, contacts,
+  /// springs and bridges. The infinite periodic packing is unchanged, so forces, stress and
+  /// network stiffness are too (to round-off), and the water doubles with the solid. A cell
+  /// strongly flattened in one direction (a shear band's cell) thus goes on at a higher cost
+  /// instead of failing; only the imposed period along the vector is relaxed to twice.
+  std::size_t max_grains = 0;
   WaterState water;
   PhaseTimes times;
 
@@ -210,6 +220,8 @@ public:
   void run(std::int64_t n);
 
   double volume() const { return std::abs(h.determinant()); }
+  /// Distance between the lattice planes spanned by the two other lattice vectors [m].
+  double height(int k) const;
   double solid_volume() const;
   double solid_fraction() const { return solid_volume() / volume(); }
 
@@ -276,6 +288,10 @@ private:
   void integrate_grains(const Mat3 &A);
   bool needs_rebuild() const;
   void build_list();
+  /// Doubles the cell along a lattice vector whose height is below the cut-off while
+  /// max_grains allows it; remap_pairs(n_old, axis) re-expresses the pair history.
+  template <class RemapPairs>
+  void replicate_if_thin(RemapPairs &&remap_pairs);
   void update_range();
   void refresh_bridge(std::size_t p);
 

@@ -125,6 +125,7 @@ HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const Hom
   const double big    = H.cwiseAbs().maxCoeff();
   const auto   n      = std::max<std::int64_t>(s.min_steps, static_cast<std::int64_t>(std::ceil(big / per_step)));
   const double own_damping = cell.local_damping;
+  cell.max_grains = s.max_grains;
   cell.local_damping = s.increment_local_damping;
   cell.L = H / (n * cell.dt);
   cell.run(n);

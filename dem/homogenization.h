@@ -44,6 +44,10 @@ struct HomogenizationSettings
   /// Fallback tangent: isotropic elasticity with Young's modulus fallback_modulus [Pa] and
   /// Poisson's ratio 0.2, small but non-singular, flagged in the output.
   double fallback_modulus = 1e4;
+  /// PeriodicCell::max_grains of the cell during the update: 0, a cell flattened below its
+  /// interaction cut-off fails (RunError); otherwise it is doubled along its thin lattice
+  /// vector while it has at most this many grains / 2 [-].
+  std::size_t max_grains = 0;
 };
 
 struct HomogenizedResponse

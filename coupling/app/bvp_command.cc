@@ -1001,6 +1001,8 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
           const long skipping_answers = dealii::Utilities::MPI::sum(static_cast<long>(st.skipping_answers), MPI_COMM_WORLD);
           const long skipped_steps = dealii::Utilities::MPI::sum(static_cast<long>(st.skipped_steps), MPI_COMM_WORLD);
           const long rechecks = dealii::Utilities::MPI::sum(static_cast<long>(st.rechecks), MPI_COMM_WORLD);
+          const long largest_cell =
+            dealii::Utilities::MPI::max(static_cast<long>(st.largest_cell_grains), MPI_COMM_WORLD);
           std::vector<double> recheck;
           for (const auto &v : dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.recheck_errors))
             recheck.insert(recheck.end(), v.begin(), v.end());
@@ -1023,6 +1025,7 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
               c.set("updates_answered_from_tangent", static_cast<long>(tangent_answers));
               c.set("exact_rechecks", static_cast<long>(result.exact_rechecks));
               c.set("failed_rechecks", static_cast<long>(result.failed_rechecks));
+              c.set("largest_cell_grains", largest_cell);
               c.set("reuse_unchanged_increment", material.dem_cells->settings->reuse_unchanged_increment);
               c.set("tangent_answer_tolerance", material.dem_cells->settings->tangent_answer_tolerance);
               const auto &ps = *material.dem_cells->settings;

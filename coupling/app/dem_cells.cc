@@ -41,6 +41,13 @@ void declare_dem_cells(ParameterHandler &prm)
   declare(prm, "relax window", "100", Integer(1), "DEM steps between two relaxation checks.");
   declare(prm, "maximum relax steps", "2000", Integer(0),
           "Relaxation gives up after this many DEM steps (0: no relaxation).");
+  declare(prm, "cell replications", "3", Integer(0, 10),
+          "A cell flattened below its interaction cut-off (lattice height < largest diameter + "
+          "bridge range + skin: the local strain of a shear band) is doubled along that lattice "
+          "vector, at most this many times (up to 2^n times the packing's grains) [-]. The "
+          "doubled cell is the same periodic packing, so the answer is unchanged and only the "
+          "cost grows; the field 'grains' shows which points replicated. 0: such a cell fails "
+          "its update (the load step is cut back).");
   declare(prm, "relax local damping", "0.2", Double(0.0, 0.99),
           "Cundall non-viscous damping alpha during the relaxation after each increment [-]; the "
           "increment itself always runs undamped (the Packing subsection's 'local damping' "
@@ -162,6 +169,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   parse_dem_numerics(prm, prototype, program);
   program.progress = false;
   const dem::Stage prepare = parse_packing(prm);
+  const int replications = prm.get_integer("cell replications");
   prm.leave_subsection();
   // Validate the expression now: a typo must be refused before any cell is prepared.
   cells->water = std::make_shared<dealii::FunctionParser<3>>(1);
@@ -177,6 +185,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
     }
   cells->water_follows_time   = depends_on_time(*cells);
   cells->preparation_pressure = prepare.prepare.target_pressure;
+  h.max_grains = replications > 0 ? prepare.prepare.n_grains << replications : 0;
   for (int k = 0; k < n_packings; ++k)
     {
       dem::PeriodicCell c = prototype;

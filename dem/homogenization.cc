@@ -123,6 +123,10 @@ HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const Hom
   const double rate   = s.inertial_number * std::sqrt(p / cell.material.density) / d_mean;
   const double per_step = std::min(rate * cell.dt, s.max_strain_per_step);
   const double big    = H.cwiseAbs().maxCoeff();
+  if (!(big <= s.max_increment_strain))
+    throw RunError("increment too large for a quasi-static cell run: its largest component is " +
+                   std::to_string(big) + ", above the maximum strain per update " +
+                   std::to_string(s.max_increment_strain));
   const auto   n      = std::max<std::int64_t>(s.min_steps, static_cast<std::int64_t>(std::ceil(big / per_step)));
   const double own_damping = cell.local_damping;
   cell.max_grains = s.max_grains;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 
 #include "dem/control.h"
@@ -27,6 +28,11 @@ struct HomogenizationSettings
   double inertial_number = 1e-3;
   /// Upper bound of the strain increment per time step whatever p is [-].
   double max_strain_per_step = 1e-5;
+  /// An increment whose largest |component| exceeds this is refused with a RunError before
+  /// any step [-]: a quasi-static cell is not driven through tens of percent of strain at
+  /// once (the wild iterate of a failing Newton step would cost 1/max_strain_per_step steps
+  /// per unit of it). Infinite by default.
+  double max_increment_strain = std::numeric_limits<double>::infinity();
   /// At least this many steps per increment (even for a tiny increment) [-].
   std::int64_t min_steps = 20;
   /// Relaxation after the increment (window, tolerances, max steps). max_steps = 0: none.

@@ -121,12 +121,15 @@ struct NewtonSettings
   unsigned int acceleration_memory       = 0;
   /// Acceptance at the noise floor (default 0: off) [-]. The answers of some materials carry
   /// noise (DEM cells relaxed to a tolerance), which puts a floor under ||r|| that no tangent
-  /// gets below. A step whose iteration reduced ||r|| by less than 10 % (stagnation) while
+  /// gets below. A step whose iteration reduced ||r|| by less than stagnation_gain (stagnation) while
   /// ||r|| <= stagnation_tolerance * ||f_int|| is accepted: the imbalance it leaves is part of
   /// the next step's residual (equilibrium correction), so it does not accumulate. Residuals
   /// under that bound never start the line search either: a rise there is noise, not
   /// divergence, and backtracking would only spend material updates. Counted in RunResult.
   double       stagnation_tolerance      = 0.0;
+  /// Relative reduction of ||r|| below which an iteration counts as stagnating [-] (0.1: it
+  /// gained less than 10 %).
+  double       stagnation_gain           = 0.1;
 };
 
 /// Adaptive pseudo-time stepping: halve (cut-back) on non-convergence, grow after easy steps.

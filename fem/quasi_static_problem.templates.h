@@ -649,10 +649,11 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
           if (it >= 1)
             {
               double tol = std::max(newton_.absolute_tolerance, newton_.relative_tolerance * force_scale_);
-              // At the noise floor: this iteration gained less than 10 % and ||r|| is under
+              // At the noise floor: this iteration gained less than stagnation_gain and ||r|| is under
               // the stagnation bound (NewtonSettings::stagnation_tolerance).
               const auto stagnated = [&](double res) {
-                return it >= 2 && res > 0.9 * r_prev && res <= newton_.stagnation_tolerance * force_scale_;
+                return it >= 2 && res > (1.0 - newton_.stagnation_gain) * r_prev &&
+                       res <= newton_.stagnation_tolerance * force_scale_;
               };
               if ((r <= tol || stagnated(r)) && any_approximate())
                 {

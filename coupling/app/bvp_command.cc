@@ -362,10 +362,13 @@ struct SolverSection
                  "with which Newton converges only linearly [-].");
     app::declare(prm, "stagnation tolerance", "0", Double(0.0, 1.0),
                  "Acceptance at the noise floor, off at 0: a step whose last iteration reduced ||r|| "
-                 "by less than 10 % while ||r|| <= this * ||f_int|| is accepted (DEM answers carry "
+                 "by less than 'stagnation gain' while ||r|| <= this * ||f_int|| is accepted (DEM answers carry "
                  "relaxation noise that no tangent gets below); its imbalance is part of the next "
                  "step's residual, so it does not accumulate. Residuals under this bound never start "
                  "the line search. Counted in summary.json (steps_accepted_at_stagnation) [-].");
+    app::declare(prm, "stagnation gain", "0.1", Double(0.0, 1.0),
+                 "An iteration that reduces ||r|| by less than this fraction stagnates (see "
+                 "'stagnation tolerance') [-].");
     prm.leave_subsection();
     prm.enter_subsection("Load stepping");
     app::declare(prm, "initial step", "0.05", Double(1e-12), "First pseudo-time step [-] (the load program runs over t in [0, 2] or [0, max factor]).");
@@ -405,6 +408,7 @@ struct SolverSection
     newton.max_line_search_steps = prm.get_integer("line search steps");
     newton.acceleration_memory   = prm.get_integer("acceleration memory");
     newton.stagnation_tolerance  = prm.get_double("stagnation tolerance");
+    newton.stagnation_gain       = prm.get_double("stagnation gain");
     prm.leave_subsection();
     prm.enter_subsection("Load stepping");
     stepping.initial_step    = prm.get_double("initial step");

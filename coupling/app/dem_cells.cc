@@ -34,6 +34,12 @@ void declare_dem_cells(ParameterHandler &prm)
   declare(prm, "maximum strain per step", "1e-5", Double(1e-12, 1e-2),
           "Upper bound of the cell strain increment per DEM step [-].");
   declare(prm, "minimum steps per update", "20", Integer(1), "DEM steps of an update at least [-].");
+  declare(prm, "maximum strain per update", "0.2", Double(1e-6),
+          "A Newton iterate that asks a cell for a larger strain increment than this (largest "
+          "|component| of the displacement-gradient increment from its committed state) fails "
+          "that update before any DEM step, and the load step is cut back [-]. Such an iterate "
+          "is the wild prediction of a failing Newton step; running it would cost "
+          "1 / 'maximum strain per step' DEM steps per unit strain.");
   declare(prm, "relax unbalanced force tolerance", "0.02", Double(0.0),
           "Relaxation after each increment stops when the unbalanced force ratio is below this [-] ...");
   declare(prm, "relax stress tolerance", "0.01", Double(0.0),
@@ -144,6 +150,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   h.inertial_number     = prm.get_double("inertial number");
   h.max_strain_per_step = prm.get_double("maximum strain per step");
   h.min_steps           = prm.get_integer("minimum steps per update");
+  h.max_increment_strain = prm.get_double("maximum strain per update");
   h.relax.ufr_tolerance    = prm.get_double("relax unbalanced force tolerance");
   h.relax.stress_tolerance = prm.get_double("relax stress tolerance");
   h.relax.window           = prm.get_integer("relax window");

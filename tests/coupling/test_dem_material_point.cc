@@ -132,6 +132,32 @@ TEST(DemMaterialPoint, AnIncrementTheCellCannotTakeFailsOnlyItsTrial)
   EXPECT_EQ((r1.stress - r2.stress).norm(), 0.0);
 }
 
+TEST(DemMaterialPoint, AWildIncrementFailsBeforeAnyDemStep)
+{
+  auto s = std::make_shared<DemPointSettings>(*settings());
+  s->homogenization.inertial_number      = 1.0;
+  s->homogenization.max_strain_per_step  = 1e-3;
+  s->homogenization.max_increment_strain = 0.2;
+  DemMaterialPoint mp(s, dem::testing::loaded_packing());
+  fem::Tensor<2, 3> wild;
+  wild[0][1] = 0.25; // a shear of 0.25 in one update: above the bound
+  try
+    {
+      mp.update(wild);
+      ADD_FAILURE() << "an increment above 'maximum strain per update' ran";
+    }
+  catch (const fem::TrialStateError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("maximum strain per update"), std::string::npos) << e.what();
+    }
+  // Refused before any DEM step: the trial cell is still the committed one.
+  EXPECT_EQ(mp.trial_cell().step_count, mp.committed_cell().step_count);
+  wild[0][1] = 0.15; // below the bound: runs
+  const auto r = mp.update(wild);
+  EXPECT_GT(r.stress.norm(), 0.0);
+  EXPECT_GT(mp.trial_cell().step_count, mp.committed_cell().step_count);
+}
+
 TEST(DemMaterialPoint, ZeroAndRepeatedIncrementsReuseTheirAnswer)
 {
   // The committed state is the answer to a zero increment, and an increment equal bit for bit

@@ -306,6 +306,30 @@ TEST(NoiseFloor, StagnatedStepsAreAcceptedUnderTheBoundAndOnlyThere)
   const double loaded = closed_form::elastic_biaxial_axial_stress(E, nu, pc, p.final_axial_strain);
   ASSERT_EQ(rows.count(2.0), 1u);
   EXPECT_NEAR(rows[2.0][2], loaded, (1e-2 + jitter / pc) * loaded);
+
+  // A larger stagnation gain stops earlier: at 0.6, an iteration that does not cut ||r|| by
+  // more than 60 % stagnates (here already the halving ones before the floor), and is accepted
+  // under the same bound: fewer iterations, the same bound on the answer.
+  n.stagnation_gain = 0.6;
+  QuasiStaticProblem<2> eager(MPI_COMM_WORLD, compression_test<2>(p, material), 2, n, s, {}, quiet());
+  std::map<double, std::vector<double>> rows_eager;
+  eager.on_step = [&](double t) { rows_eager[t] = compression_history_row(eager, p, eager.load_time(t)); };
+  const auto re = eager.run();
+  ASSERT_TRUE(re.completed);
+  EXPECT_LE(re.largest_accepted_residual, 1e-2);
+  std::size_t iterations_eager = 0, iterations_tolerant = 0;
+  for (const auto &h : eager.residual_history())
+    {
+      iterations_eager += h.size();
+      if (h.size() < 2)
+        continue; // converged outright
+      EXPECT_GT(h.back(), 0.4 * h[h.size() - 2]);
+    }
+  for (const auto &h : tolerant.residual_history())
+    iterations_tolerant += h.size();
+  EXPECT_LT(iterations_eager, iterations_tolerant);
+  ASSERT_EQ(rows_eager.count(2.0), 1u);
+  EXPECT_NEAR(rows_eager[2.0][2], loaded, (1e-2 + jitter / pc) * loaded);
 }
 
 /// Linear elasticity that reports twice its stiffness as the tangent: the tangent's predictor

@@ -213,7 +213,10 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
   const auto run_cell = [this](dem::PeriodicCell &cell, const dem::Mat3 &g, const char *what) {
     try
       {
-        return dem::apply_increment(cell, g, settings_->homogenization);
+        const auto r = dem::apply_increment(cell, g, settings_->homogenization);
+        step_dem_work_ += static_cast<double>(r.steps) *
+                          static_cast<double>(cell.grains.size() + cell.n_interacting());
+        return r;
       }
     catch (const dem::RunError &e)
       {
@@ -289,6 +292,8 @@ void DemMaterialPoint::commit()
 {
   committed_cost_ = step_dem_wall_;
   step_dem_wall_  = 0.0;
+  committed_work_ = step_dem_work_;
+  step_dem_work_  = 0.0;
   exact_ok_       = false;
   ran_dem_this_step_ = false;
   if (!trial_ok_)
@@ -338,7 +343,8 @@ void DemMaterialPoint::commit()
 
 void DemMaterialPoint::rollback()
 {
-  // The work of an abandoned step is still work this point costs: step_dem_wall_ keeps it.
+  // The work of an abandoned step is still work this point costs: step_dem_wall_ and
+  // step_dem_work_ keep it.
   trial_ok_ = false;
   exact_ok_ = false;
   ran_dem_this_step_ = false;
@@ -392,6 +398,7 @@ void DemMaterialPoint::pack(std::vector<char> &buffer) const
   fem::pack_value(buffer, n_skipped_steps_);
   fem::pack_value(buffer, committed_wall_);
   fem::pack_value(buffer, committed_cost_);
+  fem::pack_value(buffer, committed_work_);
   fem::pack_value(buffer, n_dem_runs_);
   fem::pack_value(buffer, n_reused_);
   fem::pack_value(buffer, n_tangent_answers_);
@@ -415,17 +422,19 @@ void DemMaterialPoint::unpack(const std::vector<char> &buffer, std::size_t &posi
   fem::unpack_value(buffer, position, n_skipped_steps_);
   fem::unpack_value(buffer, position, committed_wall_);
   fem::unpack_value(buffer, position, committed_cost_);
+  fem::unpack_value(buffer, position, committed_work_);
   fem::unpack_value(buffer, position, n_dem_runs_);
   fem::unpack_value(buffer, position, n_reused_);
   fem::unpack_value(buffer, position, n_tangent_answers_);
   step_dem_wall_ = 0.0;
+  step_dem_work_ = 0.0;
   exact_ok_      = false;
   trial_ok_ = false;
 }
 
 double DemMaterialPoint::cost() const
 {
-  return committed_cost_;
+  return settings_->balance_by_wall_time ? committed_cost_ : committed_work_;
 }
 
 std::vector<std::string> DemMaterialPoint::field_names() const

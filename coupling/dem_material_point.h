@@ -66,6 +66,13 @@ struct DemPointSettings
   double skip_strain_tolerance = 0.0;
   double skip_error_tolerance  = 0.01; ///< [-], see skip_strain_tolerance
   int    max_skipped_steps     = 4;    ///< consecutive skipped load steps before a DEM re-check
+  /// What cost() measures for load balancing. false (default): the DEM work of the point's
+  /// runs in the last converged step, sum over runs of steps * (grains + interacting pairs),
+  /// the operations the force loop and the integration do; a count, so the same run
+  /// repartitions the same way every time and stays reproducible bit for bit. true: their
+  /// measured wall time [s], which follows the machine (other loads, caches) but differs from
+  /// run to run, and with it the partitions and the round-off of every later answer.
+  bool balance_by_wall_time = false;
 };
 
 class DemMaterialPoint : public fem::MaterialPoint
@@ -82,8 +89,9 @@ public:
   fem::SymmetricTensor<2, 3> stress() const override;
   void pack(std::vector<char> &buffer) const override;
   void unpack(const std::vector<char> &buffer, std::size_t &position) override;
-  /// Measured wall time [s] of the DEM runs of this point during the last converged load step
-  /// (including the Newton iterations that were not accepted); 0 before the first one.
+  /// DEM work (or wall time [s], see DemPointSettings::balance_by_wall_time) of the runs of
+  /// this point during the last converged load step, including the Newton iterations that
+  /// were not accepted; 0 before the first one.
   double cost() const override;
   /// Only the in-step tangent answers; a skipped step (see DemPointSettings) is committed.
   bool approximate() const override { return trial_ok_ && trial_approximate_; }
@@ -164,6 +172,8 @@ private:
   double                    exact_alpha_ = 1.0;
   /// DEM wall time accumulated since the last commit, and that of the last converged step [s].
   double                    step_dem_wall_ = 0.0, committed_cost_ = 0.0;
+  /// The same as DEM work, steps * (grains + interacting pairs) [-].
+  double                    step_dem_work_ = 0.0, committed_work_ = 0.0;
   /// Per-point counts since the start (output fields): DEM runs, reused, tangent answers.
   double                    n_dem_runs_ = 0, n_reused_ = 0, n_tangent_answers_ = 0, n_skipped_steps_ = 0;
 };

@@ -318,6 +318,7 @@ void PeriodicCell::compute_forces()
   // pair records still in L1 (the list of an 8000-grain wet cell is several MB).
   constexpr std::size_t chunk = 1024;
   active_.resize(chunk);
+  std::int64_t n_interacting = 0;
   for (std::size_t c0 = 0; c0 < pairs_.size(); c0 += chunk)
     {
       const std::size_t c1 = std::min(pairs_.size(), c0 + chunk);
@@ -339,6 +340,7 @@ void PeriodicCell::compute_forces()
           active_[n_active] = static_cast<std::uint32_t>(p);
           n_active += touch;
         }
+      n_interacting += static_cast<std::int64_t>(n_active);
 
       // Pass 2, in batches of interacting pairs: gather their grains into the batch's columns,
       // run the laws on the columns in a loop without branches (vectorised: the laws are
@@ -429,6 +431,7 @@ void PeriodicCell::compute_forces()
   n_contacts_ = static_cast<std::int64_t>(sums.contacts);
   n_bridges_  = n_bridges;
   n_sliding_  = static_cast<std::int64_t>(sums.sliding);
+  n_interacting_ = n_interacting;
 }
 
 template <bool damped, bool kinetic>

@@ -240,6 +240,8 @@ public:
   std::int64_t n_contacts() const { return n_contacts_; }
   std::int64_t n_bridges() const { return n_bridges_; }
   std::int64_t n_sliding() const { return n_sliding_; }
+  /// Pairs the last step ran the laws on: contacts and bridges at a distance.
+  std::int64_t n_interacting() const { return n_interacting_; }
   std::int64_t n_rebuilds() const { return n_rebuilds_; }
   const std::vector<Pair> &pairs() const { return pairs_; }
   const std::vector<Bridge> &bridges() const { return bridges_; }
@@ -310,7 +312,7 @@ private:
   Mat3                stress_kinetic_   = Mat3::Zero();
   std::array<double, 6> stiffness_{};
   double              sum_contact_force_ = 0.0;
-  std::int64_t        n_contacts_ = 0, n_bridges_ = 0, n_sliding_ = 0, n_rebuilds_ = 0;
+  std::int64_t        n_contacts_ = 0, n_bridges_ = 0, n_sliding_ = 0, n_rebuilds_ = 0, n_interacting_ = 0;
   std::array<Vec3, 27> shift_table_;
 };
 

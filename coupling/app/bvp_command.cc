@@ -457,9 +457,9 @@ void declare_bvp(ParameterHandler &prm)
                "seconds after the start [s] (summary.json then says completed = false and why); 0: "
                "no limit. For benchmarks with a time budget.");
   app::declare(prm, "load balancing interval", "0", Integer(0),
-               "Every this many converged load steps, compare the ranks' measured cost (the wall "
-               "time of the DEM updates of their Gauss points in the last step; 1 per point for "
-               "closed-form laws) and repartition the p4est mesh by these cell weights when the "
+               "Every this many converged load steps, compare the ranks' measured cost (the DEM "
+               "work of their Gauss points' updates in the last step, or its wall time: 'DEM "
+               "cells/load balancing cost'; 1 per point for closed-form laws) and repartition the p4est mesh by these cell weights when the "
                "largest over the mean exceeds 'load balancing threshold'. Material-point states "
                "(DEM cells with their contacts) migrate with their mesh cells. 0: never (the "
                "p4est default, equal cell counts). Repartitioned runs agree with unbalanced ones "

@@ -47,6 +47,13 @@ void declare_dem_cells(ParameterHandler &prm)
   declare(prm, "relax window", "100", Integer(1), "DEM steps between two relaxation checks.");
   declare(prm, "maximum relax steps", "2000", Integer(0),
           "Relaxation gives up after this many DEM steps (0: no relaxation).");
+  declare(prm, "load balancing cost", "work", Selection("work|wall-time"),
+          "What a cell costs when the mesh is repartitioned ('load balancing interval'): work, "
+          "the DEM operations of its runs in the last load step, sum of steps * (grains + "
+          "interacting pairs), a count, so that a run repartitions the same way every time and "
+          "is reproducible bit for bit; wall-time, their measured wall time, which also sees the "
+          "machine but differs from run to run (and with it the partitions, the round-off and, "
+          "through the cells' chaos past a peak, the results).");
   declare(prm, "cell replications", "3", Integer(0, 10),
           "A cell flattened below its interaction cut-off (lattice height < largest diameter + "
           "bridge range + skin: the local strain of a shear band) is doubled along that lattice "
@@ -164,6 +171,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   settings->skip_strain_tolerance     = prm.get_double("skip strain tolerance");
   settings->skip_error_tolerance      = prm.get_double("skip error tolerance");
   settings->max_skipped_steps         = prm.get_integer("maximum skipped steps");
+  settings->balance_by_wall_time      = prm.get("load balancing cost") == "wall-time";
   const std::string tangent = prm.get("tangent");
   settings->tangent = tangent == "network"          ? coupling::TangentKind::network
                     : tangent == "scaled-network"   ? coupling::TangentKind::scaled_network

@@ -37,6 +37,11 @@ add_test(NAME coupled_balance_ranks
                  ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
 # about 2 minutes on 2 cores: long
 set_tests_properties(coupled_balance_ranks PROPERTIES LABELS "mpi;long")
+# Balancing by DEM work repeats itself: two identical 2-rank runs, bitwise (about 70 s).
+add_test(NAME coupled_balance_repeat
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_balance_repeat.sh $<TARGET_FILE:meniscus>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
+set_tests_properties(coupled_balance_repeat PROPERTIES LABELS "mpi" TIMEOUT 600)
 # A coupled problem in the cells' elastic range against the FEM with their measured tangent.
 meniscus_add_gtest(coupled_elastic_range LABELS unit SOURCES test_coupled_elastic.cc LIBS coupling)
 deal_ii_setup_target(coupled_elastic_range)

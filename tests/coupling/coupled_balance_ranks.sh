@@ -1,12 +1,11 @@
 #!/usr/bin/env bash
 # Cost-based load balancing: a coupled biaxial of 1 x 8 Q1 elements (32 DEM cells of 150
-# grains), the top quarter wet (w = 1 %, its cells run the capillary code), 3 load steps, on one
+# grains), the top half wet (w = 1 %, its cells run the capillary code), 3 load steps, on one
 # rank and on two ranks repartitioning by the measured cell costs after every step (threshold 1:
 # whatever the imbalance). Checks:
 #  - the two-rank run checked the balance after every step and no partition it kept has a
-#    higher imbalance of the measured costs than the one it replaced. Whether cells move depends
-#    on the measured wall times (a move needs an imbalance above the 1/8 granularity of the
-#    partition; seen in about two runs of three here): the count is printed, not asserted;
+#    higher imbalance of the measured costs than the one it replaced (the DEM work of the cells:
+#    coupled_balance_repeat.sh checks that cells move and that the run repeats bit for bit);
 #  - 1 and 2 ranks give the same load-displacement history to 1e-3 of the stresses (not
 #    bitwise: the assembly sums shared dofs in another order, a round-off difference that the
 #    DEM cells amplify up to the Newton tolerance, 1e-2 of the internal force; see
@@ -19,15 +18,9 @@ set -eu
 meniscus="$1"; prm="$2"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 mpirun() { mpiexec --allow-run-as-root --oversubscribe "$@"; }
-make_case() { # $1 output directory
-  sed -e "s|OUTDIR|$1|" -e 's/cells high         = 1/cells high         = 8/' \
-      -e 's/set water content = 0/set water content = 0.01*(y > 0.075)/' \
-      -e 's/initial step = 1/initial step = 0.6666666666667/' -e 's/maximum step = 1/maximum step = 0.6666666666667/' \
-      -e 's/final axial strain = 0.004/final axial strain = 0.006/' "$prm"
-  printf 'set checkpoint interval = 1\nset load balancing interval = 1\nset load balancing threshold = 1.0\n'
-}
-make_case "$work/one" > "$work/one.prm"
-make_case "$work/two" > "$work/two.prm"
+. "$(dirname "$0")/balance_case.sh"
+make_case "$prm" "$work/one" > "$work/one.prm"
+make_case "$prm" "$work/two" > "$work/two.prm"
 "$meniscus" bvp "$work/one.prm" > "$work/log1" 2>&1 || { cat "$work/log1"; exit 1; }
 mpirun -np 2 "$meniscus" bvp "$work/two.prm" > "$work/log2" 2>&1 || { cat "$work/log2"; exit 1; }
 grep "load balance" "$work/log2" || { echo "FAIL: no repartition on 2 ranks"; cat "$work/log2"; exit 1; }
@@ -46,7 +39,7 @@ PY
 import json, re, sys
 moved = []
 for line in open(sys.argv[1]):
-    m = re.search(r"imbalance of the measured cell costs ([0-9.e+-]+) -> ([0-9.e+-]+) \(cells per rank (\S+)\)", line)
+    m = re.search(r"imbalance of the measured cell costs ([0-9.e+-]+) -> ([0-9.e+-]+) \(cells per rank ([0-9>/-]+)", line)
     if m:
         before, after = float(m.group(1)), float(m.group(2))
         counts = [c.split("->") for c in m.group(3).split("/")]
@@ -56,7 +49,7 @@ for line in open(sys.argv[1]):
 lb = json.load(open(sys.argv[2]))["results"]["load_balancing"]
 print("repartitions:", lb["repartitions"], "| events:", lb["events"])
 assert lb["repartitions"] == 3, "expected a balance check after each of the 3 steps"
-print("moving repartitions (depends on the measured costs):", len(moved))
+print("moving repartitions:", len(moved))
 PY
 compare "$work/one/history.csv" "$work/two/history.csv" 1e-3
 

@@ -67,7 +67,8 @@ struct DemPointSettings
   double skip_error_tolerance  = 0.01; ///< [-], see skip_strain_tolerance
   int    max_skipped_steps     = 4;    ///< consecutive skipped load steps before a DEM re-check
   /// What cost() measures for load balancing. false (default): the DEM work of the point's
-  /// runs in the last converged step, sum over runs of steps * (grains + interacting pairs),
+  /// runs in the last converged step, sum over runs of steps * (grains + interacting pairs at
+  /// the run's end),
   /// the operations the force loop and the integration do; a count, so the same run
   /// repartitions the same way every time and stays reproducible bit for bit. true: their
   /// measured wall time [s], which follows the machine (other loads, caches) but differs from

@@ -2,6 +2,7 @@
 
 #include <deal.II/base/function_parser.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -200,7 +201,6 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
     }
   cells->water_follows_time   = depends_on_time(*cells);
   cells->preparation_pressure = prepare.prepare.target_pressure;
-  h.max_grains = replications > 0 ? prepare.prepare.n_grains << replications : 0;
   for (int k = 0; k < n_packings; ++k)
     {
       dem::PeriodicCell c = prototype;
@@ -213,6 +213,12 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
       c.compute_stiffness = false; // strain-driven from now on: no servo
       cells->library.push_back(std::move(c));
     }
+  // Relative to the cells as prepared: a packing read from a cell file or a sphere list has
+  // its own grain count, not 'number of grains'.
+  std::size_t largest_packing = 0;
+  for (const auto &c : cells->library)
+    largest_packing = std::max(largest_packing, c.grains.size());
+  h.max_grains = replications > 0 ? largest_packing << replications : 0;
   // The factory sets the water content (a water stage) or makes it a relaxation, and the
   // isotropic target pressure of each point.
   dem::Stage &initial = cells->initial_stage;

@@ -33,7 +33,10 @@ case "$name" in
     mpiexec --allow-run-as-root --oversubscribe -np 2 "${BUILD_DIR:-build}/bin/meniscus" bvp "$prm" "$@" \
       > results/biaxial_512.log 2>&1 || { tail -30 results/biaxial_512.log; exit 1; }
     wall=$(python3 -c "import time,sys; print(time.time() - float(sys.argv[1]))" "$t0")
-    /usr/bin/python3 benchmarks/biaxial_512/make_json.py "$out" "$wall" benchmarks/results/biaxial_512.json "$prm" ;;
+    # the errors are stated against benchmarks/results/biaxial_512_reference.json (a run of the
+    # case's strict settings, see the head of examples/bvp/biaxial_512.prm) when it is there
+    ref=benchmarks/results/biaxial_512_reference.json; [ -f "$ref" ] || ref=""
+    /usr/bin/python3 benchmarks/biaxial_512/make_json.py "$out" "$wall" benchmarks/results/biaxial_512.json "$prm" $ref ;;
   speed_vs_error_multiscale)
     /usr/bin/python3 benchmarks/speed_vs_error/multiscale.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
   speed_vs_error_skipping)

@@ -1,8 +1,16 @@
 #!/usr/bin/env python3
 """benchmarks/results/biaxial_512.json from one real run of examples/bvp/biaxial_512.prm.
 
-Usage: make_json.py RESULT_DIR OUTER_WALL_S OUT.json [PRM]
+Usage: make_json.py RESULT_DIR OUTER_WALL_S OUT.json [PRM [REFERENCE.json]]
 Every figure is read from the run's own summary.json and history.csv; nothing is estimated.
+The JSON holds the run's curve (axial strain, axial and deviator stress, volumetric strain per
+load step; history.csv's convention: compression positive). With REFERENCE.json (a JSON written
+by this script for another run, whose curve it reads) it adds the errors against that run:
+  peak_error     (q_peak - q_peak_ref) / q_peak_ref, q the deviator stress;
+  l2_error       RMS of q - q_ref sampled every 1e-3 of axial strain over the common range,
+                 over q_peak_ref (both curves linearly interpolated between their load steps);
+  residual_error (q_res - q_res_ref) / q_res_ref, q_res the mean of q over axial strains
+                 in [0.05, 0.10] (the softened branch), where both runs reach 0.10.
 """
 import csv
 import json
@@ -10,6 +18,7 @@ import sys
 
 result_dir, outer_wall, out = sys.argv[1], float(sys.argv[2]), sys.argv[3]
 prm = sys.argv[4] if len(sys.argv) > 4 else "examples/bvp/biaxial_512.prm"
+reference = sys.argv[5] if len(sys.argv) > 5 else None
 summary = json.load(open(result_dir + "/summary.json"))
 r = summary["results"]
 c = r["dem_costs"]
@@ -18,6 +27,46 @@ head, data = rows[0], [list(map(float, x)) for x in rows[1:]]
 axial = head.index("axial_stress [Pa]")
 strain = head.index("axial_strain [-]")
 peak_row = max(data, key=lambda x: x[axial])
+curve = {
+    "axial_strain": [x[strain] for x in data],
+    "axial_stress_Pa": [x[axial] for x in data],
+    "deviator_stress_Pa": [x[head.index("deviator_stress [Pa]")] for x in data],
+    "volumetric_strain": [x[head.index("volumetric_strain [-]")] for x in data],
+}
+
+
+def at(c, e):
+    """q of curve c at axial strain e, linear between load steps; None outside the curve."""
+    xs, qs = c["axial_strain"], c["deviator_stress_Pa"]
+    for k in range(1, len(xs)):
+        if xs[k - 1] <= e <= xs[k]:
+            return qs[k - 1] + (qs[k] - qs[k - 1]) * (e - xs[k - 1]) / (xs[k] - xs[k - 1])
+    return None
+
+
+def residual(c):
+    """Mean q over [0.05, 0.10] of axial strain, or None if the run stopped before 0.10."""
+    qs = [at(c, 0.05 + 1e-3 * k) for k in range(51)]
+    return None if None in qs else sum(qs) / len(qs)
+
+
+def errors(c, ref):
+    q_ref_peak = max(ref["deviator_stress_Pa"])
+    top = min(c["axial_strain"][-1], ref["axial_strain"][-1])
+    samples = [1e-3 * k for k in range(1, int(top * 1e3 + 1e-9) + 1)]
+    l2 = (sum((at(c, e) - at(ref, e)) ** 2 for e in samples) / len(samples)) ** 0.5 / q_ref_peak
+    res, res_ref = residual(c), residual(ref)
+    return {
+        "reference_git_revision": ref_json.get("git_revision"),
+        "reference_wall_s": ref_json.get("wall_s"),
+        "peak_error": (max(c["deviator_stress_Pa"]) - q_ref_peak) / q_ref_peak,
+        "l2_error": l2,
+        "l2_range": [0.0, top],
+        "residual_deviator_Pa": res,
+        "reference_residual_deviator_Pa": res_ref,
+        "residual_error": None if res is None or res_ref is None else (res - res_ref) / res_ref,
+    }
+
 j = {
     "case": prm,
     "command": "mpiexec -np 2 --allow-run-as-root --oversubscribe meniscus bvp " + prm,
@@ -57,9 +106,16 @@ j = {
         "load_balancing": r.get("load_balancing", {}),
     },
     "timing": r["timing"],
+    "peak_deviator_stress_Pa": max(curve["deviator_stress_Pa"]) if data else 0.0,
+    "residual_deviator_stress_Pa": residual(curve) if data else None,
     "target": "100 load steps in under 600 s on 2 cores",
     "target_met": bool(r["completed"] and r["steps"] >= 100 and outer_wall < 600),
 }
+if reference:
+    ref_json = json.load(open(reference))
+    j["reference"] = reference
+    j["error_against_reference"] = errors(curve, ref_json["curve"])
+j["curve"] = curve
 with open(out + ".tmp", "w") as f:
     json.dump(j, f, indent=2)
     f.write("\n")
@@ -67,3 +123,5 @@ import os
 os.replace(out + ".tmp", out)
 print(json.dumps({k: j[k] for k in ("wall_s", "load_steps", "newton_iterations", "cell_updates",
                                      "peak_axial_stress_Pa", "completed", "target_met")}, indent=1))
+if reference:
+    print(json.dumps(j["error_against_reference"], indent=1))

@@ -50,7 +50,8 @@ def residual(c):
     return None if None in qs else sum(qs) / len(qs)
 
 
-def errors(c, ref):
+def errors(c, ref_json):
+    ref = ref_json["curve"]
     q_ref_peak = max(ref["deviator_stress_Pa"])
     top = min(c["axial_strain"][-1], ref["axial_strain"][-1])
     samples = [1e-3 * k for k in range(1, int(top * 1e3 + 1e-9) + 1)]
@@ -114,7 +115,7 @@ j = {
 if reference:
     ref_json = json.load(open(reference))
     j["reference"] = reference
-    j["error_against_reference"] = errors(curve, ref_json["curve"])
+    j["error_against_reference"] = errors(curve, ref_json)
 j["curve"] = curve
 with open(out + ".tmp", "w") as f:
     json.dump(j, f, indent=2)

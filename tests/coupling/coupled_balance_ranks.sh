@@ -4,8 +4,9 @@
 # rank and on two ranks repartitioning by the measured cell costs after every step (threshold 1:
 # whatever the imbalance). Checks:
 #  - the two-rank run checked the balance after every step and no partition it kept has a
-#    higher imbalance of the measured costs than the one it replaced (the DEM work of the cells:
-#    coupled_balance_repeat.sh checks that cells move and that the run repeats bit for bit);
+#    higher imbalance of the measured costs than the one it replaced (the DEM work of the cells;
+#    how many repartitions moved cells is printed, not asserted: coupled_balance_repeat.sh checks
+#    that the balancing repeats bit for bit);
 #  - 1 and 2 ranks give the same load-displacement history to 1e-3 of the stresses (not
 #    bitwise: the assembly sums shared dofs in another order, a round-off difference that the
 #    DEM cells amplify up to the Newton tolerance, 1e-2 of the internal force; see

@@ -130,6 +130,14 @@ struct NewtonSettings
   /// Relative reduction of ||r|| below which an iteration counts as stagnating [-] (0.1: it
   /// gained less than 10 %).
   double       stagnation_gain           = 0.1;
+  /// Iteration budget per step (default 0: off) [-]. From this iteration on, an iterate with
+  /// ||r|| <= stagnation_tolerance * ||f_int|| is accepted whether or not Newton has stagnated;
+  /// one above the bound iterates on as usual. 1 is the incremental scheme with equilibrium
+  /// correction (e.g. Crisfield, Non-linear Finite Element Analysis of Solids and Structures,
+  /// vol. 1, sec. 9.3): one material update per step, whose imbalance the next step's residual
+  /// takes up. For materials whose every update is expensive (DEM cells): the error it brings
+  /// is measured, not bounded a priori (benchmarks/results/biaxial_512*.json).
+  unsigned int accept_after_iterations   = 0;
 };
 
 /// Adaptive pseudo-time stepping: halve (cut-back) on non-convergence, grow after easy steps.

@@ -649,11 +649,13 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
           if (it >= 1)
             {
               double tol = std::max(newton_.absolute_tolerance, newton_.relative_tolerance * force_scale_);
-              // At the noise floor: this iteration gained less than stagnation_gain and ||r|| is under
-              // the stagnation bound (NewtonSettings::stagnation_tolerance).
+              // At the noise floor: ||r|| is under the stagnation bound
+              // (NewtonSettings::stagnation_tolerance) and this iteration gained less than
+              // stagnation_gain, or the step has spent its iteration budget.
               const auto stagnated = [&](double res) {
-                return it >= 2 && res > (1.0 - newton_.stagnation_gain) * r_prev &&
-                       res <= newton_.stagnation_tolerance * force_scale_;
+                const bool budget_spent = newton_.accept_after_iterations > 0 && it >= newton_.accept_after_iterations;
+                return res <= newton_.stagnation_tolerance * force_scale_ &&
+                       (budget_spent || (it >= 2 && res > (1.0 - newton_.stagnation_gain) * r_prev));
               };
               if ((r <= tol || stagnated(r)) && any_approximate())
                 {

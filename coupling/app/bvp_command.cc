@@ -369,6 +369,12 @@ struct SolverSection
     app::declare(prm, "stagnation gain", "0.1", Double(0.0, 1.0),
                  "An iteration that reduces ||r|| by less than this fraction stagnates (see "
                  "'stagnation tolerance') [-].");
+    app::declare(prm, "accept after iterations", "0", Integer(0, 1000),
+                 "Iteration budget per step, off at 0: from this iteration on, an iterate with "
+                 "||r|| <= 'stagnation tolerance' * ||f_int|| is accepted even if Newton has not "
+                 "stagnated (one above the bound iterates on). 1: the incremental scheme with "
+                 "equilibrium correction, one DEM update per step, its imbalance carried into the "
+                 "next step's residual [-].");
     prm.leave_subsection();
     prm.enter_subsection("Load stepping");
     app::declare(prm, "initial step", "0.05", Double(1e-12), "First pseudo-time step [-] (the load program runs over t in [0, 2] or [0, max factor]).");
@@ -409,7 +415,13 @@ struct SolverSection
     newton.acceleration_memory   = prm.get_integer("acceleration memory");
     newton.stagnation_tolerance  = prm.get_double("stagnation tolerance");
     newton.stagnation_gain       = prm.get_double("stagnation gain");
+    newton.accept_after_iterations = prm.get_integer("accept after iterations");
     prm.leave_subsection();
+    if (newton.accept_after_iterations > 0 && !(newton.stagnation_tolerance > 0.0))
+      throw dem::InputError("subsection 'Newton': accept after iterations = " +
+                            std::to_string(newton.accept_after_iterations) +
+                            " needs a stagnation tolerance > 0 (the bound under which an iterate is "
+                            "accepted), got 0");
     prm.enter_subsection("Load stepping");
     stepping.initial_step    = prm.get_double("initial step");
     stepping.minimum_step    = prm.get_double("minimum step");

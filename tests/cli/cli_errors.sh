@@ -98,6 +98,8 @@ printf '$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n3\nnot numbers\n' > "$work
 mkdir -p "$work/mesh_out" && echo '{"earlier": true}' > "$work/mesh_out/summary.json"
 expect 2 "mesh file = '$work/bad.msh' is not a Gmsh mesh this reader accepts" -- "$meniscus" bvp "$(p badmesh.prm "set output directory = $work/mesh_out\nsubsection Problem\n  set mesh file = $work/bad.msh\nend\n")"
 grep -q earlier "$work/mesh_out/summary.json" || { echo "FAIL: earlier summary.json overwritten by a refused mesh"; fails=$((fails+1)); }
+# An iteration budget without the bound it accepts under would do nothing: refused.
+expect 2 "accept after iterations = 1 needs a stagnation tolerance > 0" -- "$meniscus" bvp "$(p budget.prm "set output directory = $work/lp\nsubsection Newton\n  set accept after iterations = 1\nend\n")"
 # The load program (bvp): each refusal names the parameter, the value and what is allowed.
 expect 2 "load program = '0:0, 1:1, 1:2': pseudo-times must increase strictly" -- "$meniscus" bvp "$(p lp1.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:0, 1:1, 1:2\nend\n")"
 expect 2 "load program = '0:0, 1:3': load time 3 is outside the problem's program \\[0, 2\\]" -- "$meniscus" bvp "$(p lp2.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:0, 1:3\nend\n")"

@@ -236,14 +236,15 @@ TEST(LoadProgram, AnElasticBiaxialUnloadedToTheConfinedStateIsThere)
 /// Linear elasticity plus a deterministic jitter of the stress, as DEM answers relaxed to a
 /// tolerance have: delta * p_ref * sin(1e9 * (a . H)) on the diagonal, a non-smooth function of
 /// the increment on any scale Newton resolves. No tangent gets ||r|| below what it puts there.
-/// The reported tangent is twice the stiffness, as approximate DEM tangents are too stiff:
-/// Newton then halves ||r|| per iteration until it meets the floor.
+/// The reported tangent is twice the stiffness by default, as approximate DEM tangents are too
+/// stiff: Newton then halves ||r|| per iteration until it meets the floor.
 class JitteryElastic : public LinearElasticMaterial
 {
 public:
-  JitteryElastic(double amplitude)
+  JitteryElastic(double amplitude, double tangent_factor = 2.0)
     : LinearElasticMaterial(E, nu)
     , amplitude_(amplitude)
+    , tangent_factor_(tangent_factor)
   {}
   MaterialResponse update(const Tensor<2, 3> &H) override
   {
@@ -251,13 +252,13 @@ public:
     const double     j = amplitude_ * std::sin(1e9 * (H[0][0] + 1.7 * H[1][1] + 2.3 * H[0][1]));
     for (unsigned int i = 0; i < 3; ++i)
       r.stress[i][i] += j;
-    r.tangent *= 2.0;
+    r.tangent *= tangent_factor_;
     return r;
   }
   std::unique_ptr<MaterialPoint> clone() const override { return std::make_unique<JitteryElastic>(*this); }
 
 private:
-  double amplitude_;
+  double amplitude_, tangent_factor_;
 };
 
 /// Newton on a noisy material: with a tolerance under the noise floor it cannot converge; with
@@ -330,6 +331,68 @@ TEST(NoiseFloor, StagnatedStepsAreAcceptedUnderTheBoundAndOnlyThere)
   EXPECT_LT(iterations_eager, iterations_tolerant);
   ASSERT_EQ(rows_eager.count(2.0), 1u);
   EXPECT_NEAR(rows_eager[2.0][2], loaded, (1e-2 + jitter / pc) * loaded);
+}
+
+/// The iteration budget ('accept after iterations'). With an exact tangent the first iterate of
+/// every step is already at the jitter's floor: with a budget of 1 each step takes one iteration
+/// (one material update), and the end state keeps the bound of the accepted imbalance, because
+/// each step's residual takes up the last one's. With the twice-too-stiff tangent the first
+/// iterates are above the bound (||r|| about 0.36 of ||f_int||) and Newton iterates on until
+/// one is under it. With the bound below the floor the budget accepts nothing.
+TEST(NoiseFloor, AnIterationBudgetAcceptsTheFirstIterateUnderTheBoundOnly)
+{
+  CompressionTestParameters p;
+  p.cells_across = 2, p.cells_high = 4, p.refinements = 0, p.final_axial_strain = 0.01;
+  p.confining_pressure = 1e5;
+  const double jitter = 300.0; // [Pa], as above: floor up to 6.0e-3 of ||f_int||
+  const auto   exact  = [jitter](const Point<2> &) { return std::make_unique<JitteryElastic>(jitter, 1.0); };
+  const auto   stiff  = [jitter](const Point<2> &) { return std::make_unique<JitteryElastic>(jitter, 2.0); };
+  LoadStepping s;
+  s.initial_step = s.maximum_step = 0.25;
+  s.minimum_step = 0.1;
+  NewtonSettings n;
+  n.relative_tolerance      = 1e-6;
+  n.absolute_tolerance      = 1e-9;
+  n.stagnation_tolerance    = 1e-2;
+  n.accept_after_iterations = 1;
+  QuasiStaticProblem<2> budget(MPI_COMM_WORLD, compression_test<2>(p, exact), 2, n, s, {}, quiet());
+  std::map<double, std::vector<double>> rows;
+  budget.on_step = [&](double t) { rows[t] = compression_history_row(budget, p, budget.load_time(t)); };
+  const auto r = budget.run();
+  ASSERT_TRUE(r.completed);
+  EXPECT_EQ(r.cutbacks, 0u);
+  EXPECT_EQ(r.steps_accepted_at_stagnation, r.steps);
+  EXPECT_EQ(r.newton_iterations, r.steps);
+  for (const auto &h : budget.residual_history())
+    EXPECT_EQ(h.size(), 1u);
+  EXPECT_LE(r.largest_accepted_residual, 1e-2);
+  EXPECT_GT(r.largest_accepted_residual, 1e-6); // the floor: none met the tolerance itself
+  const double pc     = p.confining_pressure;
+  const double loaded = closed_form::elastic_biaxial_axial_stress(E, nu, pc, p.final_axial_strain);
+  ASSERT_EQ(rows.count(2.0), 1u);
+  EXPECT_NEAR(rows[2.0][2], loaded, (1e-2 + jitter / pc) * loaded);
+
+  s.initial_step = s.maximum_step = 0.5; // the steps of the test above, whose floor is under 1e-2
+  QuasiStaticProblem<2> on(MPI_COMM_WORLD, compression_test<2>(p, stiff), 2, n, s, {}, quiet());
+  const auto ro = on.run();
+  ASSERT_TRUE(ro.completed);
+  EXPECT_LE(ro.largest_accepted_residual, 1e-2);
+  // Confinement (t <= 1, two steps): the stiff tangent's first iterate takes half the pressure's
+  // displacement, ||r|| near 0.7 of ||f_int||: not accepted, Newton halves it down to the
+  // bound. Compression (displacement-driven, two steps): the first iterate is within the floor
+  // and is accepted at once, where the stagnation test alone needs a second iteration.
+  const auto &h = on.residual_history();
+  ASSERT_EQ(h.size(), 4u);
+  EXPECT_GE(h[0].size(), 3u);
+  EXPECT_GE(h[1].size(), 3u);
+  EXPECT_EQ(h[2].size(), 1u);
+  EXPECT_EQ(h[3].size(), 1u);
+
+  n.stagnation_tolerance = 1e-4;
+  QuasiStaticProblem<2> tight(MPI_COMM_WORLD, compression_test<2>(p, exact), 2, n, s, {}, quiet());
+  const auto rt = tight.run();
+  EXPECT_FALSE(rt.completed);
+  EXPECT_EQ(rt.steps_accepted_at_stagnation, 0u);
 }
 
 /// Linear elasticity that reports twice its stiffness as the tangent: the tangent's predictor

@@ -7,11 +7,12 @@
 #   speed_vs_error_multiscale   the knobs of the coupled wet biaxial (main job) against a reference
 #   speed_vs_error_skipping     step skipping on a DEM footing: thresholds against wall time
 #   biaxial_512      the multiscale comparison case (512 DEM cells, 100 load steps) on 2 ranks
+#   biaxial_512_ranks   its first load steps on 1 and on 2 ranks: parallel efficiency, time shares
 # Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 name="${1:-}"
-[ -n "$name" ] || { sed -n '2,10p' "$0"; exit 2; }
+[ -n "$name" ] || { sed -n '2,11p' "$0"; exit 2; }
 shift
 scripts/setup.sh >/dev/null
 mkdir -p benchmarks/results
@@ -37,9 +38,11 @@ case "$name" in
     # case's strict settings, see the head of examples/bvp/biaxial_512.prm) when it is there
     ref=benchmarks/results/biaxial_512_reference.json; [ -f "$ref" ] || ref=""
     /usr/bin/python3 benchmarks/biaxial_512/make_json.py "$out" "$wall" benchmarks/results/biaxial_512.json "$prm" $ref ;;
+  biaxial_512_ranks)
+    /usr/bin/python3 benchmarks/biaxial_512/ranks.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results/biaxial_512_ranks.json "$@" ;;
   speed_vs_error_multiscale)
     /usr/bin/python3 benchmarks/speed_vs_error/multiscale.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
   speed_vs_error_skipping)
     /usr/bin/python3 benchmarks/speed_vs_error/skipping.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
-  *) echo "unknown benchmark '$name'"; sed -n '2,10p' "$0"; exit 2 ;;
+  *) echo "unknown benchmark '$name'"; sed -n '2,11p' "$0"; exit 2 ;;
 esac

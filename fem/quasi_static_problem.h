@@ -325,6 +325,14 @@ public:
   const std::vector<std::vector<double>>                &residual_history() const { return residual_history_; }
   const dealii::parallel::distributed::Triangulation<dim> &triangulation() const { return triangulation_; }
   dealii::TimerOutput                                   &timer() { return timer_; }
+  /// Wall time of this rank in the assemblies' parallel part [s]: waiting at a barrier for the
+  /// slowest rank to finish its material updates, and the communication after it (compressing
+  /// the matrix and vectors, the failure reduction, the norms).
+  struct ParallelTimes
+  {
+    double waiting = 0.0, communication = 0.0;
+  };
+  const ParallelTimes &parallel_times() const { return parallel_times_; }
   const LoadStepping                                    &stepping() const { return stepping_; }
 
 private:
@@ -358,6 +366,7 @@ private:
   OutputSettings                                    output_;
   dealii::ConditionalOStream                        pcout_;
   mutable dealii::TimerOutput                       timer_;
+  ParallelTimes                                     parallel_times_;
   dealii::parallel::distributed::Triangulation<dim> triangulation_;
   dealii::FESystem<dim>                             fe_;
   dealii::DoFHandler<dim>                           dof_handler_;

@@ -25,6 +25,7 @@
 #include <deal.II/numerics/vector_tools.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -526,6 +527,20 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
       unconstrained_residual_.add(dofs, cell_residual);
       internal_force_.add(dofs, cell_internal);
     }
+  // The time this rank waits for the slowest one (whose material updates took longer: more work
+  // or a slower core) is measured apart from the communication itself, which the barrier leaves
+  // on its own. Not with timer_: its wall-time sections are synchronised by barriers, and
+  // report the slowest rank.
+  const auto t_local = std::chrono::steady_clock::now();
+  MPI_Barrier(communicator_);
+  const auto t_synchronised = std::chrono::steady_clock::now();
+  parallel_times_.waiting += std::chrono::duration<double>(t_synchronised - t_local).count();
+  struct Communication
+  {
+    std::chrono::steady_clock::time_point start;
+    double                               &total;
+    ~Communication() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+  } communication{t_synchronised, parallel_times_.communication};
   if (with_matrix)
     matrix_.compress(dealii::VectorOperation::add);
   rhs_.compress(dealii::VectorOperation::add);

@@ -106,12 +106,22 @@ j = {
         "tangent_answer_tolerance": c["tangent_answer_tolerance"],
         "load_balancing": r.get("load_balancing", {}),
     },
+    "newton_iterations_per_step": r["newton_iterations"] / max(1, r["steps"]),
     "timing": r["timing"],
     "peak_deviator_stress_Pa": max(curve["deviator_stress_Pa"]) if data else 0.0,
     "residual_deviator_stress_Pa": residual(curve) if data else None,
     "target": "100 load steps in under 600 s on 2 cores",
     "target_met": bool(r["completed"] and r["steps"] >= 100 and outer_wall < 600),
 }
+across = r.get("timing_across_ranks")
+if across:
+    # measured per rank since 2026-12-15 (the timing sections are the slowest rank's)
+    inside = summary["wall_time_s"]
+    j["share_of_wall_time_waiting_for_the_slower_rank_max"] = across["assembly: wait for the slower rank, max over ranks [s]"] / inside
+    j["share_of_wall_time_in_communication_max"] = across["assembly: communication, max over ranks [s]"] / inside
+    j["share_of_wall_time_in_linear_solve"] = r["timing"].get("linear solve [s]", 0.0) / inside
+    j["timing_across_ranks"] = across
+j["parallel_efficiency"] = "benchmarks/results/biaxial_512_ranks.json (benchmarks/run.sh biaxial_512_ranks)"
 if reference:
     ref_json = json.load(open(reference))
     j["reference"] = reference

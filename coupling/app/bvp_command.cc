@@ -1098,6 +1098,19 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       for (const auto &[section, seconds] : problem.timer().get_summary_data(dealii::TimerOutput::total_wall_time))
         timing.set(section + " [s]", seconds);
       r.set("timing", timing);
+      {
+        // The sections above are the slowest rank's (deal.II synchronises them); waiting and
+        // communication are measured per rank (the busiest rank waits least): both ends.
+        const auto &pt = problem.parallel_times();
+        io::Json    parallel;
+        for (const auto &[name, x] : {std::pair<std::string, double>{"assembly: wait for the slower rank", pt.waiting},
+                                      {"assembly: communication", pt.communication}})
+          {
+            parallel.set(name + ", max over ranks [s]", dealii::Utilities::MPI::max(x, MPI_COMM_WORLD));
+            parallel.set(name + ", min over ranks [s]", dealii::Utilities::MPI::min(x, MPI_COMM_WORLD));
+          }
+        r.set("timing_across_ranks", parallel);
+      }
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (root)
         {

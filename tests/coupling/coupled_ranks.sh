@@ -25,3 +25,19 @@ print("largest relative difference 1 vs 2 ranks:", worst)
 assert worst < 1e-3, worst
 print("ok")
 PY
+# The parallel part of the assemblies is timed per rank (summary.json, timing_across_ranks): on
+# one rank both ends are the same number, and on either the waiting and the communication fit
+# in the run's wall time.
+/usr/bin/env python3 - "$work/out1/summary.json" "$work/out2/summary.json" <<'PY'
+import json, sys
+for n, path in enumerate(sys.argv[1:], start=1):
+    s = json.load(open(path))
+    t, wall = s["results"]["timing_across_ranks"], s["wall_time_s"]
+    for part in ("assembly: wait for the slower rank", "assembly: communication"):
+        lo, hi = t[part + ", min over ranks [s]"], t[part + ", max over ranks [s]"]
+        assert 0.0 <= lo <= hi < wall, (n, part, lo, hi, wall)
+        if n == 1:
+            assert lo == hi, (part, lo, hi)
+    assert t["assembly: communication, max over ranks [s]"] > 0.0
+print("timing across ranks ok")
+PY

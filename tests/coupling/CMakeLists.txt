@@ -35,8 +35,9 @@ endforeach()
 add_test(NAME coupled_balance_ranks
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_balance_ranks.sh $<TARGET_FILE:meniscus>
                  ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
-# about 2 minutes on 2 cores: long
-set_tests_properties(coupled_balance_ranks PROPERTIES LABELS "mpi;long")
+# about 20 s on 2 cores since its case converges in its 3 steps (it took 2 minutes, under the
+# long label, while it cut back and then failed): in CI
+set_tests_properties(coupled_balance_ranks PROPERTIES LABELS "mpi" TIMEOUT 600)
 # Balancing by DEM work repeats itself: two identical 2-rank runs, bitwise (about 70 s).
 add_test(NAME coupled_balance_repeat
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_balance_repeat.sh $<TARGET_FILE:meniscus>

@@ -22,6 +22,10 @@ mpirun() { mpiexec --allow-run-as-root --oversubscribe "$@"; }
 . "$(dirname "$0")/balance_case.sh"
 make_case "$prm" "$work/one" > "$work/one.prm"
 make_case "$prm" "$work/two" > "$work/two.prm"
+# The tiny case's own final strain (0.004), not make_case's 0.006: there the third step, at the
+# cells' peak, sits at a DEM noise floor above the 1e-2 tolerance on 1 and on 2 ranks alike
+# (found 2026-12-15: both runs stopped after 2 steps), and this test is about balancing.
+for f in one two; do printf 'subsection Compression test\n  set final axial strain = 0.004\nend\n' >> "$work/$f.prm"; done
 "$meniscus" bvp "$work/one.prm" > "$work/log1" 2>&1 || { cat "$work/log1"; exit 1; }
 mpirun -np 2 "$meniscus" bvp "$work/two.prm" > "$work/log2" 2>&1 || { cat "$work/log2"; exit 1; }
 grep "load balance" "$work/log2" || { echo "FAIL: no repartition on 2 ranks"; cat "$work/log2"; exit 1; }

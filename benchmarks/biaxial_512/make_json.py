@@ -121,7 +121,7 @@ if across:
     j["share_of_wall_time_in_communication_max"] = across["assembly: communication, max over ranks [s]"] / inside
     j["share_of_wall_time_in_linear_solve"] = r["timing"].get("linear solve [s]", 0.0) / inside
     j["timing_across_ranks"] = across
-j["parallel_efficiency"] = "benchmarks/results/biaxial_512_ranks.json (benchmarks/run.sh biaxial_512_ranks)"
+j["parallel_efficiency_in"] = "benchmarks/results/biaxial_512_ranks.json (benchmarks/run.sh biaxial_512_ranks)"
 if reference:
     ref_json = json.load(open(reference))
     j["reference"] = reference

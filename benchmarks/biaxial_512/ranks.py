@@ -56,7 +56,7 @@ def run(meniscus, ranks, steps, work, tag):
     with open(os.path.join(out, "history.csv"), "rb") as f:
         history = f.read()
     timing = s["timing"]
-    across = s.get("timing_across_ranks", {})
+    across = s["timing_across_ranks"]
     dem = s["dem_costs"]
     row = {
         "mpi_ranks": ranks,
@@ -67,8 +67,8 @@ def run(meniscus, ranks, steps, work, tag):
         "cell_updates": dem["cell_updates"],
         "dem_wall_s_sum_over_ranks": dem["dem_wall_s_sum_over_ranks"],
         "share_in_dem_busiest_rank": dem["share_of_wall_time_in_dem_busiest_rank"],
-        "share_waiting_for_the_slower_rank_max": across.get("assembly: wait for the slower rank, max over ranks [s]", 0.0) / inside,
-        "share_in_communication_max": across.get("assembly: communication, max over ranks [s]", 0.0) / inside,
+        "share_waiting_for_the_slower_rank_max": across["assembly: wait for the slower rank, max over ranks [s]"] / inside,
+        "share_in_communication_max": across["assembly: communication, max over ranks [s]"] / inside,
         "share_in_linear_solve": timing.get("linear solve [s]", 0.0) / inside,
         "share_in_repartition": timing.get("repartition and migration [s]", 0.0) / inside,
         "repartitions": s["load_balancing"]["repartitions"],

@@ -39,5 +39,6 @@ for n, path in enumerate(sys.argv[1:], start=1):
         if n == 1:
             assert lo == hi, (part, lo, hi)
     assert t["assembly: communication, max over ranks [s]"] > 0.0
+    assert t["assembly: wait for the slower rank, max over ranks [s]"] > 0.0  # the barrier is timed
 print("timing across ranks ok")
 PY

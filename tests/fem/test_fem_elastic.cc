@@ -261,15 +261,24 @@ private:
   double amplitude_, tangent_factor_;
 };
 
+/// The biaxial of the noise-floor tests: 2 x 4 elements, 1e-2 of axial strain at 100 kPa, and the
+/// jitter of its material [Pa]: 3e-3 of p; the floor it makes: up to 6.0e-3 of ||f_int|| (measured).
+constexpr double noise_jitter = 300.0;
+CompressionTestParameters noisy_biaxial()
+{
+  CompressionTestParameters p;
+  p.cells_across = 2, p.cells_high = 4, p.refinements = 0, p.final_axial_strain = 0.01;
+  p.confining_pressure = 1e5;
+  return p;
+}
+
 /// Newton on a noisy material: with a tolerance under the noise floor it cannot converge; with
 /// the stagnation tolerance above it, every step is accepted at the floor and the answer is the
 /// closed-form elastic biaxial within what the accepted imbalance allows.
 TEST(NoiseFloor, StagnatedStepsAreAcceptedUnderTheBoundAndOnlyThere)
 {
-  CompressionTestParameters p;
-  p.cells_across = 2, p.cells_high = 4, p.refinements = 0, p.final_axial_strain = 0.01;
-  p.confining_pressure = 1e5;
-  const double jitter = 300.0; // [Pa]: 3e-3 of p; the floor it makes: up to 6.0e-3 of ||f_int|| (measured)
+  const CompressionTestParameters p      = noisy_biaxial();
+  const double                    jitter = noise_jitter;
   const auto material = [jitter](const Point<2> &) { return std::make_unique<JitteryElastic>(jitter); };
   LoadStepping s;
   s.initial_step = s.maximum_step = 0.5;
@@ -337,14 +346,12 @@ TEST(NoiseFloor, StagnatedStepsAreAcceptedUnderTheBoundAndOnlyThere)
 /// every step is already at the jitter's floor: with a budget of 1 each step takes one iteration
 /// (one material update), and the end state keeps the bound of the accepted imbalance, because
 /// each step's residual takes up the last one's. With the twice-too-stiff tangent the first
-/// iterates are above the bound (||r|| about 0.36 of ||f_int||) and Newton iterates on until
-/// one is under it. With the bound below the floor the budget accepts nothing.
+/// iterates of the confinement are above the bound (||r|| about 0.7 of ||f_int||) and Newton
+/// iterates on until one is under it. With the bound below the floor the budget accepts nothing.
 TEST(NoiseFloor, AnIterationBudgetAcceptsTheFirstIterateUnderTheBoundOnly)
 {
-  CompressionTestParameters p;
-  p.cells_across = 2, p.cells_high = 4, p.refinements = 0, p.final_axial_strain = 0.01;
-  p.confining_pressure = 1e5;
-  const double jitter = 300.0; // [Pa], as above: floor up to 6.0e-3 of ||f_int||
+  const CompressionTestParameters p      = noisy_biaxial();
+  const double                    jitter = noise_jitter;
   const auto   exact  = [jitter](const Point<2> &) { return std::make_unique<JitteryElastic>(jitter, 1.0); };
   const auto   stiff  = [jitter](const Point<2> &) { return std::make_unique<JitteryElastic>(jitter, 2.0); };
   LoadStepping s;

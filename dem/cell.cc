@@ -318,6 +318,11 @@ void PeriodicCell::compute_forces()
   // pair records still in L1 (the list of an 8000-grain wet cell is several MB).
   constexpr std::size_t chunk = 1024;
   active_.resize(chunk);
+  // Branch vectors and radii of the chunk's interacting pairs, as pass 1 computed them: pass 2
+  // takes them from here instead of gathering the grains' positions again.
+  chunk_columns_.resize(5 * chunk);
+  double *cb0 = chunk_columns_.data(), *cb1 = cb0 + chunk, *cb2 = cb1 + chunk, *cri = cb2 + chunk,
+         *crj = cri + chunk;
   std::int64_t n_interacting = 0;
   for (std::size_t c0 = 0; c0 < pairs_.size(); c0 += chunk)
     {
@@ -332,12 +337,13 @@ void PeriodicCell::compute_forces()
           Pair &P = pairs_[p];
           const double *xi = x + 3 * P.i, *xj = x + 3 * P.j, *s = shift_table_[P.shift].data();
           const double b0 = xj[0] + s[0] - xi[0], b1 = xj[1] + s[1] - xi[1], b2 = xj[2] + s[2] - xi[2];
-          const double rsum = r[P.i] + r[P.j];
+          const double ri = r[P.i], rj = r[P.j], rsum = ri + rj;
           bool touch = b0 * b0 + b1 * b1 + b2 * b2 < rsum * rsum;
           if constexpr (wet)
             touch |= (P.state & Pair::has_bridge) != 0;
           P.state &= static_cast<std::uint8_t>(-static_cast<int>(touch));
           active_[n_active] = static_cast<std::uint32_t>(p);
+          cb0[n_active] = b0, cb1[n_active] = b1, cb2[n_active] = b2, cri[n_active] = ri, crj[n_active] = rj;
           n_active += touch;
         }
       n_interacting += static_cast<std::int64_t>(n_active);
@@ -351,22 +357,23 @@ void PeriodicCell::compute_forces()
           for (std::size_t k = 0; k < nb; ++k)
             {
               const Pair   &P  = pairs_[active_[a0 + k]];
-              const double *xi = x + 3 * P.i, *xj = x + 3 * P.j, *s = shift_table_[P.shift].data();
               const double *vi = v + 3 * P.i, *vj = v + 3 * P.j, *wi = w + 3 * P.i, *wj = w + 3 * P.j;
               // A new contact starts its spring from zero.
               const bool was_touching = P.state & Pair::in_contact;
               for (int c = 0; c < 3; ++c)
                 {
-                  B.b[c][k]  = xj[c] + s[c] - xi[c];
                   B.dv[c][k] = vj[c] - vi[c];
                   B.wi[c][k] = wi[c];
                   B.wj[c][k] = wj[c];
                   if constexpr (tangential == TangentialLaw::cundall_strack)
                     B.u[c][k] = was_touching ? P.u_t[c] : 0.0;
                 }
-              B.ri[k] = r[P.i];
-              B.rj[k] = r[P.j];
               B.gn[k] = P.gamma_n;
+            }
+          for (std::size_t k = 0; k < nb; ++k)
+            {
+              B.b[0][k] = cb0[a0 + k], B.b[1][k] = cb1[a0 + k], B.b[2][k] = cb2[a0 + k];
+              B.ri[k] = cri[a0 + k], B.rj[k] = crj[a0 + k];
             }
 
           if (compute_stiffness)

@@ -299,6 +299,7 @@ private:
 
   std::vector<Pair>   pairs_;
   std::vector<std::uint32_t> active_; ///< scratch: the list pairs that interact this step
+  std::vector<double>        chunk_columns_; ///< scratch: their branch vectors and radii (by columns)
   std::vector<Bridge> bridges_;
   std::vector<Vec3>   x_at_build_;
   Mat3                h_at_build_ = Mat3::Identity();

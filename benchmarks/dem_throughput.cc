@@ -2,7 +2,9 @@
 //   N spheres, diameters uniform in [1, 2] mm, 2600 kg/m^3, periodic cube compressed without
 //   friction to p = 1 kPa (jammed), then mu = 0.4; k_n = 1e4 N/m, damping from e = 0.5,
 //   dt = 0.1 sqrt(m_min/k_n); simple shear L_xy = 1 1/s at constant volume; 10000 timed steps
-//   after 2000 of warm-up, repeated 3 times from the warmed-up state (median reported).
+//   after 2000 of warm-up, repeated 5 times from the warmed-up state (median reported). The
+//   repetitions go in rounds that time every scene once, so that the cost per particle-step of
+//   the larger cell over the smaller one is a ratio within a round (also reported).
 //   dry: Cundall-Strack spring k_t = 2/7 k_n.
 //   wet: the seed paper's laws (eq. 1-4): viscous Coulomb friction with gamma_t = 0.5 N s/m
 //        (Coulomb cap reached above |v_s| ~ mu f_n / gamma_t ~ 2 mm/s at 1 kPa), w = 1 %,
@@ -62,7 +64,9 @@ double cpu_seconds()
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-Figures shear(PeriodicCell c, bool wet)
+/// The scene of one variant, warmed up by 2000 steps of shear (the state every timed run
+/// starts from).
+PeriodicCell warmed_up(PeriodicCell c, bool wet)
 {
   if (wet)
     {
@@ -79,42 +83,46 @@ Figures shear(PeriodicCell c, bool wet)
   c.L(0, 1) = 1.0;
   c.compute_stiffness = false; // strain-driven: no servo needs it
   c.run(2000);
-  // The same 10000 steps three times from the warmed-up state: the figure is the median, so one
-  // slow stretch of a shared machine does not set it (every run is in the JSON).
-  const PeriodicCell warm = c;
-  const int steps = 10000;
-  const double n = c.grains.size();
-  Figures fig{};
-  std::vector<double> rates;
-  for (int rep = 0; rep < 3; ++rep)
+  return c;
+}
+
+constexpr int timed_steps = 10000;
+
+/// One timed run of 10000 steps from the warmed-up state; the figures of the first run of a
+/// scene are kept for the table (time split, contacts, bridges).
+double timed_run(const PeriodicCell &warm, Figures *fig)
+{
+  PeriodicCell c = warm;
+  c.times = PhaseTimes{};
+  const auto   t0   = std::chrono::steady_clock::now();
+  const double cpu0 = cpu_seconds();
+  double contacts = 0, bridges = 0, list_pairs = 0;
+  for (int k = 0; k < timed_steps / 100; ++k)
     {
-      c       = warm;
-      c.times = PhaseTimes{};
-      const auto   t0   = std::chrono::steady_clock::now();
-      const double cpu0 = cpu_seconds();
-      double contacts = 0, bridges = 0, list_pairs = 0;
-      for (int k = 0; k < steps / 100; ++k)
-        {
-          c.run(100);
-          contacts += c.n_contacts();
-          list_pairs += c.pairs().size();
-          bridges += c.n_bridges();
-        }
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const double cpu  = cpu_seconds() - cpu0;
-      rates.push_back(steps * n / cpu);
-      if (rep == 0)
-        {
-          std::printf("#   list pairs per grain %.2f, rebuilds %ld\n", list_pairs / (steps / 100) / n,
-                      long(c.n_rebuilds()));
-          fig = {0.0, 2 * contacts / (steps / 100) / n, 2 * bridges / (steps / 100) / n, c.times.search,
-                 c.times.forces, c.times.integration, wall, cpu, {}};
-        }
+      c.run(100);
+      contacts += c.n_contacts();
+      list_pairs += c.pairs().size();
+      bridges += c.n_bridges();
     }
-  fig.runs = rates;
-  std::sort(rates.begin(), rates.end());
-  fig.particle_steps_per_s = rates[1];
-  return fig;
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double cpu  = cpu_seconds() - cpu0;
+  const double n    = c.grains.size();
+  if (fig)
+    {
+      const double samples = timed_steps / 100;
+      std::printf("#   %zu grains: list pairs per grain %.2f, rebuilds %ld\n", c.grains.size(),
+                  list_pairs / samples / n, long(c.n_rebuilds()));
+      *fig = {0.0, 2 * contacts / samples / n, 2 * bridges / samples / n, c.times.search, c.times.forces,
+              c.times.integration, wall, cpu, {}};
+    }
+  return timed_steps * n / cpu;
+}
+
+double median(std::vector<double> v)
+{
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 } // namespace
 
@@ -139,9 +147,19 @@ int main(int argc, char **argv)
     }
   if (sizes.empty())
     sizes = {1000, 8000};
-  std::vector<io::Json> rows;
-  std::printf("%-6s %6s %14s %10s %10s %8s %8s %8s\n", "variant", "N", "p-steps/s", "contacts/g", "bridges/g",
-              "search%", "forces%", "integr%");
+  constexpr int rounds = 5;
+  // Every scene is prepared and warmed up first; the timed runs then go in rounds, each
+  // round timing every scene once, in alternating order. The comparison of sizes is a ratio
+  // within a round, so a slow stretch of the shared machine weighs on both sizes alike.
+  struct Scene
+  {
+    std::size_t         n;
+    bool                wet;
+    PeriodicCell        warm;
+    Figures             fig;
+    std::vector<double> rates;
+  };
+  std::vector<Scene> scenes;
   for (std::size_t n : sizes)
     {
       const auto t0 = std::chrono::steady_clock::now();
@@ -150,36 +168,74 @@ int main(int argc, char **argv)
       std::printf("# prepared %zu grains in %.1f s: p = %.0f Pa, solid fraction %.3f\n", n, prep,
                   mean_pressure(base.stress()), base.solid_fraction());
       for (bool wet : {false, true})
-        {
-          const Figures f = shear(base, wet);
-          const double tot = f.search_s + f.forces_s + f.integration_s;
-          std::printf("%-6s %6zu %14.4g %10.2f %10.2f %8.1f %8.1f %8.1f\n", wet ? "wet" : "dry", n,
-                      f.particle_steps_per_s, f.contacts_per_grain, f.bridges_per_grain, 100 * f.search_s / tot,
-                      100 * f.forces_s / tot, 100 * f.integration_s / tot);
-          io::Json j;
-          j.set("variant", wet ? "wet" : "dry");
-          j.set("n_grains", static_cast<long>(n));
-          j.set("particle_steps_per_s", f.particle_steps_per_s);
-          j.set("particle_steps_per_s_runs", f.runs);
-          j.set("ns_per_particle_step", 1e9 / f.particle_steps_per_s);
-          j.set("contacts_per_grain", f.contacts_per_grain);
-          j.set("bridges_per_grain", f.bridges_per_grain);
-          io::Json split;
-          split.set("search_s", f.search_s);
-          split.set("forces_s", f.forces_s);
-          split.set("integration_s", f.integration_s);
-          j.set("time_split", split);
-          j.set("timed_steps", 10000L);
-          j.set("wall_s", f.wall_s);
-          j.set("cpu_s", f.cpu_s);
-          rows.push_back(j);
-        }
+        scenes.push_back({n, wet, warmed_up(base, wet), {}, {}});
     }
+  for (int round = 0; round < rounds; ++round)
+    for (std::size_t k = 0; k < scenes.size(); ++k)
+      {
+        Scene &sc = scenes[round % 2 ? scenes.size() - 1 - k : k];
+        sc.rates.push_back(timed_run(sc.warm, sc.rates.empty() ? &sc.fig : nullptr));
+      }
+
+  std::printf("%-6s %6s %14s %10s %10s %8s %8s %8s\n", "variant", "N", "p-steps/s", "contacts/g", "bridges/g",
+              "search%", "forces%", "integr%");
+  std::vector<io::Json> rows;
+  for (Scene &sc : scenes)
+    {
+      Figures &f = sc.fig;
+      f.runs                 = sc.rates;
+      f.particle_steps_per_s = median(sc.rates);
+      const double tot = f.search_s + f.forces_s + f.integration_s;
+      std::printf("%-6s %6zu %14.4g %10.2f %10.2f %8.1f %8.1f %8.1f\n", sc.wet ? "wet" : "dry", sc.n,
+                  f.particle_steps_per_s, f.contacts_per_grain, f.bridges_per_grain, 100 * f.search_s / tot,
+                  100 * f.forces_s / tot, 100 * f.integration_s / tot);
+      io::Json j;
+      j.set("variant", sc.wet ? "wet" : "dry");
+      j.set("n_grains", static_cast<long>(sc.n));
+      j.set("particle_steps_per_s", f.particle_steps_per_s);
+      j.set("particle_steps_per_s_runs", f.runs);
+      j.set("ns_per_particle_step", 1e9 / f.particle_steps_per_s);
+      j.set("contacts_per_grain", f.contacts_per_grain);
+      j.set("bridges_per_grain", f.bridges_per_grain);
+      io::Json split;
+      split.set("search_s", f.search_s);
+      split.set("forces_s", f.forces_s);
+      split.set("integration_s", f.integration_s);
+      j.set("time_split", split);
+      j.set("timed_steps", static_cast<long>(timed_steps));
+      j.set("wall_s", f.wall_s);
+      j.set("cpu_s", f.cpu_s);
+      rows.push_back(j);
+    }
+  // Cost per particle-step of each larger size over the smallest, round by round.
+  const std::size_t smallest = *std::min_element(sizes.begin(), sizes.end());
+  std::vector<io::Json> ratios;
+  for (const Scene &big : scenes)
+    for (const Scene &small : scenes)
+      if (small.n == smallest && big.n != small.n && big.wet == small.wet)
+        {
+          std::vector<double> r;
+          for (int k = 0; k < rounds; ++k)
+            r.push_back(small.rates[k] / big.rates[k]);
+          const double m = median(r);
+          std::printf("%-6s cost per particle-step at %zu over %zu: median %.3f (rounds %.3f to %.3f)\n",
+                      big.wet ? "wet" : "dry", big.n, small.n, m, *std::min_element(r.begin(), r.end()),
+                      *std::max_element(r.begin(), r.end()));
+          io::Json j;
+          j.set("variant", big.wet ? "wet" : "dry");
+          j.set("n_grains", static_cast<long>(big.n));
+          j.set("relative_to_n_grains", static_cast<long>(small.n));
+          j.set("median", m);
+          j.set("rounds", r);
+          ratios.push_back(j);
+        }
   io::Json out;
   out.set("benchmark", "dem_throughput");
   out.set("scene", "periodic simple shear L_xy = 1/s, 1000/8000 spheres D in [1,2] mm, p0 = 1 kPa, k_n = 1e4 N/m, e = 0.5, dt = 0.1 sqrt(m_min/k_n); one core");
-  out.set("timing", "particle_steps_per_s = median over 3 repetitions of N * steps / processor time of the "
-                    "process (one thread); time_split, wall_s, cpu_s of the first repetition");
+  out.set("timing", "particle_steps_per_s = median over " + std::to_string(rounds) +
+                      " rounds of N * steps / processor time of the process (one thread), every scene "
+                      "timed once per round; time_split, wall_s, cpu_s of the first round");
+  out.set("cost_per_particle_step_ratio", ratios);
   out.set("targets", "1000 grains: dry >= 1.5e7, wet >= 1e7 particle-steps/s; no worse per grain at 8000");
   out.set("results", rows);
   io::write_file_atomically(argv[1], out.str() + "\n");

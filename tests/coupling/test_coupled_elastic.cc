@@ -91,10 +91,18 @@ fem::BoundaryValueProblem<2> footing_block(fem::MaterialFactory<2> material, con
           }
   };
   const auto zero = [](const Point<2> &, double) { return 0.0; };
-  bvp.displacements.push_back({fem::boundary::left, 0, zero});   // symmetry plane
-  bvp.displacements.push_back({fem::boundary::bottom, 1, zero}); // smooth base
-  bvp.displacements.push_back({fem::boundary::footing, 1, [](const Point<2> &, double t) { return -settlement * t; }});
-  bvp.displacements.push_back({fem::boundary::footing, 0, zero}); // rough footing
+  const auto fixed = [](fem::boundary_id b, unsigned int component, auto value) {
+    fem::DisplacementCondition<2> c{};
+    c.boundary  = b;
+    c.component = component;
+    c.value     = value;
+    return c;
+  };
+  bvp.displacements.push_back(fixed(fem::boundary::left, 0, zero));   // symmetry plane
+  bvp.displacements.push_back(fixed(fem::boundary::bottom, 1, zero)); // smooth base
+  bvp.displacements.push_back(
+    fixed(fem::boundary::footing, 1, [](const Point<2> &, double t) { return -settlement * t; }));
+  bvp.displacements.push_back(fixed(fem::boundary::footing, 0, zero)); // rough footing
   dealii::Tensor<2, 2> s;
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 2; ++j)

@@ -82,7 +82,9 @@ TEST(WaterRules, RedistributionBridgesEveryContactAndConservesWater)
       overdraft_seen |= rd.water.free < 0.0;
       for (const Pair &P : rd.pairs())
         if (P.state & Pair::in_contact)
-          ASSERT_TRUE(P.state & Pair::has_bridge) << "a contact without a bridge under redistribution";
+          {
+            ASSERT_TRUE(P.state & Pair::has_bridge) << "a contact without a bridge under redistribution";
+          }
     }
   EXPECT_GT(rd.water.formed, 0);
   EXPECT_GT(rd.n_bridges(), fw.n_bridges());

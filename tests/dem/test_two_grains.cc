@@ -64,7 +64,9 @@ TEST(TwoGrains, RestitutionMatchesClampedClosedForm)
         // little damping it barely acts.
         EXPECT_GT(ref, e);
         if (e > 0.8)
-          EXPECT_LT(ref - e, 5e-3);
+          {
+            EXPECT_LT(ref - e, 5e-3);
+          }
       }
 }
 

@@ -381,10 +381,27 @@ void PeriodicCell::compute_forces()
           else
             contact_batch<tangential, false>(B, nb, laws, sums);
 
+          // The list is sorted by i with j > i, so within a row only the i-side updates touch
+          // grain i: its force and torque stay in registers while the row lasts. Updated in
+          // memory pair after pair, each update waits on the store of the one before. The sums
+          // are the same, in the same order (bitwise the same results). Measured (in-process
+          // A/B): 3.8 % less time per step on a dense 400-grain cell at 100 kPa, 4 % at 1000
+          // grains, 1-2 % more at 8000.
+          std::int32_t row = -1;
+          double       fr[3] = {}, tr[3] = {};
           for (std::size_t k = 0; k < nb; ++k)
             {
               const std::size_t p = active_[a0 + k];
               Pair &P = pairs_[p];
+              if (P.i != row)
+                {
+                  if (row >= 0)
+                    for (int c = 0; c < 3; ++c)
+                      f[3 * row + c] = fr[c], t[3 * row + c] = tr[c];
+                  row = P.i;
+                  for (int c = 0; c < 3; ++c)
+                    fr[c] = f[3 * row + c], tr[c] = t[3 * row + c];
+                }
               const double gap = B.gap[k];
               if (gap < 0.0)
                 {
@@ -413,15 +430,18 @@ void PeriodicCell::compute_forces()
                       ++n_bridges;
                     }
                 }
-              double *fi = f + 3 * P.i, *fj = f + 3 * P.j, *ti = t + 3 * P.i, *tj = t + 3 * P.j;
+              double *fj = f + 3 * P.j, *tj = t + 3 * P.j;
               for (int c = 0; c < 3; ++c)
                 {
                   fj[c] += F[c];
-                  fi[c] -= F[c];
-                  ti[c] += B.ti[c][k];
+                  fr[c] -= F[c];
+                  tr[c] += B.ti[c][k];
                   tj[c] += B.tj[c][k];
                 }
             }
+          if (row >= 0)
+            for (int c = 0; c < 3; ++c)
+              f[3 * row + c] = fr[c], t[3 * row + c] = tr[c];
         }
     }
 

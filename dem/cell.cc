@@ -382,8 +382,8 @@ void PeriodicCell::compute_forces()
             contact_batch<tangential, false>(B, nb, laws, sums);
 
           // The list is sorted by i with j > i, so within a row only the i-side updates touch
-          // grain i: its force and torque stay in registers while the row lasts. Updated in
-          // memory pair after pair, each update waits on the store of the one before. The sums
+          // grain i: its force and torque stay in registers while the row lasts instead of being
+          // read back, pair after pair, from the store the pair before has just made. The sums
           // are the same, in the same order (bitwise the same results). Measured (in-process
           // A/B): 3.8 % less time per step on a dense 400-grain cell at 100 kPa, 4 % at 1000
           // grains, 1-2 % more at 8000.

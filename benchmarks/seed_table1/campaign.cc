@@ -4,6 +4,11 @@
 // reports. Run through `benchmarks/run.sh seed_table1 [--quick]`.
 //
 // Usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water]
+//                           [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]
+//
+// --travel sets the horizontal travel of the upper frame in mm (8 by default, 2.5 quick) and
+// --window-from the start of the residual window as a fraction of it (0.625: u in [5, 8] mm); --waters (mass fractions, e.g. 0.01 for 1 %) and
+// --stresses (Pa) replace the campaign's 5 x 3 grid, e.g. to run a few cases further.
 //
 // The grain parameters are set once here (and in examples/shear_box/main.prm), never per water
 // content: glass (rho_s = 2600 kg/m^3), k_n = 400 N/m (k_n/(sigma <D>) = 1200 at 200 Pa, the
@@ -16,6 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -166,19 +172,65 @@ io::Json periodic_case(const Case &c, std::size_t n_grains, double inertial, dou
   j.set("wall_s", seconds_since(t0));
   return j;
 }
+
+/// Comma-separated numbers in [lo, hi]; empty (after a message naming the option, the value and
+/// the allowed range) when the text is not such a list.
+std::vector<double> number_list(const char *option, const std::string &text, double lo, double hi,
+                                const char *unit)
+{
+  std::vector<double> v;
+  std::size_t         at = 0;
+  while (at <= text.size())
+    {
+      const std::size_t comma = std::min(text.find(',', at), text.size());
+      const std::string item  = text.substr(at, comma - at);
+      char             *end   = nullptr;
+      const double      x     = std::strtod(item.c_str(), &end);
+      if (item.empty() || *end != '\0' || !(x >= lo && x <= hi))
+        {
+          std::cerr << "bench_seed_table1: " << option << " '" << text << "': '" << item
+                    << "' is not allowed: numbers in [" << lo << ", " << hi << "] " << unit
+                    << ", separated by commas\n";
+          return {};
+        }
+      v.push_back(x);
+      at = comma + 1;
+    }
+  return v;
+}
+
+/// One number in [lo, hi] into x; false (after the same message) otherwise.
+bool one_number(const char *option, const std::string &text, double lo, double hi, const char *unit, double &x)
+{
+  const auto v = text.find(',') == std::string::npos ? number_list(option, text, lo, hi, unit)
+                                                     : std::vector<double>{};
+  if (v.size() != 1)
+    {
+      if (text.find(',') != std::string::npos)
+        std::cerr << "bench_seed_table1: " << option << " '" << text << "' is not allowed: one number in [" << lo
+                  << ", " << hi << "] " << unit << "\n";
+      return false;
+    }
+  x = v[0];
+  return true;
+}
 } // namespace
 
 int main(int argc, char **argv)
 {
   if (argc < 2)
     {
-      std::cerr << "usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water]\n";
+      std::cerr << "usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water]"
+                   " [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]\n";
       return 2;
     }
   const std::string out = argv[1];
   bool quick = false, periodic = true;
   WaterRule water_rule = WaterRule::redistribute;
   int jobs = 2;
+  double travel_mm = 0.0, window_from = 0.0; // 0: the mode's default
+  std::vector<double> stresses = {200.0, 300.0, 400.0};
+  std::vector<double> waters   = {0.0, 0.0001, 0.001, 0.01, 0.025};
   for (int k = 2; k < argc; ++k)
     {
       if (!std::strcmp(argv[k], "--quick"))
@@ -197,6 +249,26 @@ int main(int argc, char **argv)
         }
       else if (!std::strcmp(argv[k], "--jobs") && k + 1 < argc)
         jobs = std::max(1, std::atoi(argv[++k]));
+      else if (!std::strcmp(argv[k], "--travel") && k + 1 < argc)
+        {
+          if (!one_number("--travel", argv[++k], 0.1, 40.0, "mm", travel_mm))
+            return 2;
+        }
+      else if (!std::strcmp(argv[k], "--window-from") && k + 1 < argc)
+        {
+          if (!one_number("--window-from", argv[++k], 0.05, 0.95, "(fraction of the travel)", window_from))
+            return 2;
+        }
+      else if (!std::strcmp(argv[k], "--waters") && k + 1 < argc)
+        {
+          if ((waters = number_list("--waters", argv[++k], 0.0, 0.05, "(mass fraction, pendular range)")).empty())
+            return 2;
+        }
+      else if (!std::strcmp(argv[k], "--stresses") && k + 1 < argc)
+        {
+          if ((stresses = number_list("--stresses", argv[++k], 10.0, 1e5, "Pa")).empty())
+            return 2;
+        }
       else
         {
           std::cerr << "bench_seed_table1: unknown argument '" << argv[k] << "'\n";
@@ -218,14 +290,12 @@ int main(int argc, char **argv)
   base.length = base.width = quick ? 0.0234 : 0.04;
   base.preparation_friction = 0.3;
   base.preparation_stress   = 100.0;
-  base.travel        = quick ? 0.0025 : 0.003;
-  base.residual_from = 0.5;
+  base.travel        = travel_mm > 0.0 ? 1e-3 * travel_mm : quick ? 0.0025 : 0.008;
+  base.residual_from = window_from > 0.0 ? window_from : quick ? 0.5 : 0.625;
   base.zone_half_thickness = 0.004; // ~5 <D> each side: the band of Fig. 4-type boxes
   base.time_step_factor = 0.3;
   base.max_relax_steps  = 10000;
   const double inertial = 3e-3;
-  const std::vector<double> stresses = {200.0, 300.0, 400.0};
-  const std::vector<double> waters   = {0.0, 0.0001, 0.001, 0.01, 0.025};
 
   // 1. One deposited sample for all 15 runs (the paper wets one sample at several w).
   const auto t_prep = std::chrono::steady_clock::now();
@@ -356,7 +426,8 @@ int main(int argc, char **argv)
   all.set("box_length_m", base.length);
   all.set("box_width_m", base.width);
   all.set("travel_m", base.travel);
-  all.set("residual_window", "u in [0.5 travel, travel]");
+  all.set("residual_from", base.residual_from);
+  all.set("residual_window", "u in [" + std::to_string(base.residual_from) + " travel, travel]");
   all.set("inertial_number_target", inertial);
   all.set("n_grains_periodic", static_cast<long>(periodic ? n_periodic : 0));
   all.set("jobs", jobs);

@@ -553,9 +553,60 @@ void ShearBox::set_water_content(double w)
       water.content = w;
       water.free    = total;
       water.share   = sum > 0.0 ? total / sum : 0.0;
-      for (auto &P : pairs_)
-        if (water.share > 0.0 && contact_sum(P, rsum))
+      std::vector<char> bonded(pairs_.size(), 0);
+      for (std::size_t p = 0; p < pairs_.size(); ++p)
+        bonded[p] = contact_sum(pairs_[p], rsum);
+      if (wetting == WettingReach::rupture_distance && water.share > 0.0)
+        {
+          // The contacts' share is the largest q of all (any added pair lowers it): list every
+          // pair within the reach of that share, then find the fixed point on that list.
+          update_range();
+          rebuild();
+          bonded.assign(pairs_.size(), 0);
+          for (std::size_t p = 0; p < pairs_.size(); ++p)
+            bonded[p] = contact_sum(pairs_[p], rsum);
+          const double reach = 1.0 + 0.5 * material.contact_angle;
+          std::vector<std::pair<double, double>> gap_rsum; // grain pairs apart, gap > 0
+          double sum_contacts = 0.0;
+          for (std::size_t p = 0; p < pairs_.size(); ++p)
+            if (bonded[p] && contact_sum(pairs_[p], rsum))
+              sum_contacts += rsum;
+            else if (pairs_[p].wall < 0)
+              {
+                const double rs = grains.r[pairs_[p].i] + grains.r[pairs_[p].j];
+                gap_rsum.emplace_back(branch(pairs_[p]).norm() - rs, rs);
+              }
+          // G(q) = q (sum over the contacts and the pairs within reach(q rsum)^(1/3) of rsum) is
+          // non-decreasing in q, and G(share of the contacts) >= V_w: bisect for the largest q
+          // with G(q) <= V_w, keep that set, and share V_w over it (a share >= q, so every pair
+          // of the set stays within its own rupture distance).
+          auto sum_within = [&](double q) {
+            double s = sum_contacts;
+            for (const auto &[g, rs] : gap_rsum)
+              if (g <= reach * std::cbrt(q * rs))
+                s += rs;
+            return s;
+          };
+          double lo = 0.0, hi = water.share;
+          for (int it = 0; it < 100 && hi - lo > 1e-14 * hi; ++it)
+            {
+              const double q = 0.5 * (lo + hi);
+              (q * sum_within(q) <= total ? lo : hi) = q;
+            }
+          sum = sum_within(lo);
+          water.share = total / sum;
+          for (std::size_t p = 0; p < pairs_.size(); ++p)
+            if (!bonded[p] && pairs_[p].wall < 0)
+              {
+                const double rs = grains.r[pairs_[p].i] + grains.r[pairs_[p].j];
+                bonded[p] = branch(pairs_[p]).norm() - rs <= reach * std::cbrt(lo * rs);
+              }
+        }
+      for (std::size_t p = 0; p < pairs_.size(); ++p)
+        if (water.share > 0.0 && bonded[p])
           {
+            BoxPair &P = pairs_[p];
+            rsum = P.wall < 0 ? grains.r[P.i] + grains.r[P.j] : 2.0 * grains.r[P.j];
             P.bridge.volume = water.share * rsum;
             water.free -= P.bridge.volume;
             const double r1 = P.wall < 0 ? grains.r[P.i] : grains.r[P.j];
@@ -919,6 +970,7 @@ ShearTestResult run_shear_test(const ShearTestSpec &spec)
   box.material.friction = spec.material.friction;
   relax(box, spec.relax_ufr, spec.max_relax_steps, 0.0);
   box.water.rule = spec.water_rule;
+  box.wetting    = spec.wetting;
   box.set_water_content(spec.water_content);
   r.sample_at_wetting = sample_micro(box);
   if (spec.water_content > 0.0)

@@ -59,6 +59,19 @@ struct BoxPair
   Bridge       bridge;
 };
 
+/// Which pairs receive a bridge when the sample is wetted (set_water_content).
+enum class WettingReach
+{
+  /// The seed paper: the contacts (delta_n <= 0) only.
+  contacts = 0,
+  /// Also every grain pair whose gap is below the rupture distance of the bridge it would get,
+  /// (1 + theta/2) (q (R_i + R_j))^(1/3), with q the share that puts all the water on that set
+  /// (a fixed point: more pairs, smaller q, shorter reach). An exploration, not the paper's
+  /// protocol: the largest number of bonds the water can hold at the wetted structure (what
+  /// Richefeu et al. call the maximum number density of liquid bonds).
+  rupture_distance = 1
+};
+
 class ShearBox
 {
 public:
@@ -83,6 +96,7 @@ public:
   double   local_damping = 0.0;  ///< Cundall non-viscous damping alpha [-] (preparation only)
   double   skin_factor = 0.15;   ///< Verlet skin / mean diameter [-]
   WaterState water;
+  WettingReach wetting = WettingReach::contacts; ///< pairs bridged by set_water_content()
   PhaseTimes times;
 
   /// dt = factor sqrt(m_min / k_n); factor in (0, 0.5] (the periodic cell's limit).
@@ -138,7 +152,7 @@ public:
   /// V_w = w rho_s V_solid / rho_w is shared over the current contacts in proportion to
   /// R_i + R_j; a grain-wall contact counts as 2 R_i (the wall is the grain's mirror image).
   /// What later bridges receive is water.rule (WaterRule); broken bridges return their water.
-  /// Total water is conserved.
+  /// Total water is conserved. `wetting` can extend the first sharing to pairs at a distance.
   void set_water_content(double w);
 
   /// Exact sample I/O (hexadecimal floats): grains (x, v, omega, r) and the box state.
@@ -214,6 +228,7 @@ struct ShearTestSpec
   double normal_stress    = 300.0;       ///< sigma_n on the shear plane (plate + grains above) [Pa]
   double water_content    = 0.0;         ///< w [-]
   WaterRule water_rule    = WaterRule::free_water; ///< what bridges formed after wetting receive
+  WettingReach wetting    = WettingReach::contacts; ///< which pairs are bridged at wetting
   double shear_velocity   = 0.0049;      ///< [m/s]
   double travel           = 0.003;       ///< horizontal displacement at the end [m]
   double residual_from    = 0.5;         ///< residual window: u in [residual_from travel, travel] [-]

@@ -5,6 +5,7 @@
 //
 // Usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water]
 //                           [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]
+//                           [--wetting contacts|rupture-distance]
 //
 // --travel sets the horizontal travel of the upper frame in mm (8 by default, 2.5 quick) and
 // --window-from the start of the residual window as a fraction of it (0.625: u in [5, 8] mm); --waters (mass fractions, e.g. 0.01 for 1 %) and
@@ -221,12 +222,14 @@ int main(int argc, char **argv)
   if (argc < 2)
     {
       std::cerr << "usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water]"
-                   " [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]\n";
+                   " [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]"
+                   " [--wetting contacts|rupture-distance]\n";
       return 2;
     }
   const std::string out = argv[1];
   bool quick = false, periodic = true;
   WaterRule water_rule = WaterRule::redistribute;
+  WettingReach wetting = WettingReach::contacts;
   int jobs = 2;
   double travel_mm = 0.0, window_from = 0.0; // 0: the mode's default
   std::vector<double> stresses = {200.0, 300.0, 400.0};
@@ -246,6 +249,17 @@ int main(int argc, char **argv)
               return 2;
             }
           water_rule = rule == "redistribute" ? WaterRule::redistribute : WaterRule::free_water;
+        }
+      else if (!std::strcmp(argv[k], "--wetting") && k + 1 < argc)
+        {
+          const std::string reach = argv[++k];
+          if (reach != "contacts" && reach != "rupture-distance")
+            {
+              std::cerr << "bench_seed_table1: --wetting '" << reach
+                        << "' is not allowed: contacts or rupture-distance\n";
+              return 2;
+            }
+          wetting = reach == "contacts" ? WettingReach::contacts : WettingReach::rupture_distance;
         }
       else if (!std::strcmp(argv[k], "--jobs") && k + 1 < argc)
         jobs = std::max(1, std::atoi(argv[++k]));
@@ -283,6 +297,7 @@ int main(int argc, char **argv)
   ShearTestSpec base;
   base.material      = grain_material();
   base.water_rule    = water_rule;
+  base.wetting       = wetting;
   base.wall_friction = 0.3;
   base.sizes.d_min   = 0.8e-3;
   base.sizes.d_max   = 2.5e-3;
@@ -397,7 +412,9 @@ int main(int argc, char **argv)
             io::Json j;
             try
               {
-                j = periodic_case(cases[k], n_periodic, inertial, 0.3, 0.5, 11, water_rule);
+                // Shear strain 1, residual over [0.5, 1]: at 0.3 (until 2026-12-15) the dry cells
+                // at 300-400 Pa were still hardening (tau rising by 10-15 % over [0.15, 0.3]).
+                j = periodic_case(cases[k], n_periodic, inertial, 1.0, 0.5, 11, water_rule);
               }
             catch (const std::exception &e)
               {
@@ -422,6 +439,7 @@ int main(int argc, char **argv)
   io::Json all;
   all.set("mode", quick ? "quick" : "full");
   all.set("water_rule", water_rule == WaterRule::redistribute ? "redistribute" : "free water");
+  all.set("wetting", wetting == WettingReach::contacts ? "contacts" : "rupture distance");
   all.set("n_grains_box", static_cast<long>(base.n_grains));
   all.set("box_length_m", base.length);
   all.set("box_width_m", base.width);

@@ -21,6 +21,7 @@ using dealii::Patterns::Bool;
 using dealii::Patterns::Double;
 using dealii::Patterns::FileName;
 using dealii::Patterns::Integer;
+using dealii::Patterns::Selection;
 
 void declare_box(ParameterHandler &prm)
 {
@@ -47,6 +48,10 @@ void declare_box(ParameterHandler &prm)
   declare(prm, "wall friction", "0.3", Double(0.0), "Coulomb coefficient of grain-wall contacts [-].");
   declare(prm, "wall bridges", "false", Bool(),
           "Capillary bridges between grains and walls (Soulie law with R1 = R2 = the grain radius).");
+  declare(prm, "wetting", "contacts", Selection("contacts|rupture distance"),
+          "Pairs that receive a bridge at wetting: the contacts (the seed paper), or also every grain "
+          "pair within the rupture distance of the bridge it would get (dem::WettingReach; an "
+          "exploration of the largest number of bonds the water can hold).");
   declare(prm, "preparation friction", "0.3", Double(0.0),
           "Grain and wall friction while depositing [-]: lower gives denser samples.");
   declare(prm, "preparation stress", "100", Double(0.0), "Plate stress during deposition [Pa].");
@@ -112,6 +117,7 @@ int run(ParameterHandler &prm, const RunContext &)
   s.nominal_solid_fraction = prm.get_double("nominal solid fraction");
   s.wall_friction = prm.get_double("wall friction");
   s.wall_bridges  = prm.get_bool("wall bridges");
+  s.wetting = prm.get("wetting") == "contacts" ? dem::WettingReach::contacts : dem::WettingReach::rupture_distance;
   s.preparation_friction = prm.get_double("preparation friction");
   s.preparation_stress   = prm.get_double("preparation stress");
   s.preparation_damping  = prm.get_double("preparation damping");

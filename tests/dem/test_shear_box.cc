@@ -2,7 +2,10 @@
 // campaign (2 water contents x 2 normal stresses) checking what must hold at any size.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -173,4 +176,103 @@ TEST(ShearBoxInput, RejectsBadParameters)
   b.width = 0.004; // below 3 cut-offs
   b.set_time_step_factor(0.1);
   EXPECT_THROW(b.initialize(), InputError);
+}
+
+// Wetting at the rupture distance (WettingReach::rupture_distance) against an independent
+// calculation: an O(N^2) search over every grain pair (minimum image in y, no neighbour list)
+// and a bisection of its own for the share q at which q (sum of R_i + R_j over the contacts
+// and the pairs with gap <= (q (R_i + R_j))^(1/3)) equals the water volume. The box must bridge
+// exactly that set, with V_b = share (R_i + R_j), and hold all the water. Under the paper's
+// rule (contacts) the same packing bridges its contacts only.
+TEST(ShearBoxWater, WettingAtTheRuptureDistanceBridgesTheFixedPointSet)
+{
+  auto jittered_lattice = []() {
+    ShearBox b;
+    b.length = b.width = 0.012;
+    b.split   = 0.005;
+    b.plate_z = 0.0115;
+    b.plate_fixed = true;
+    b.gravity.setZero();
+    std::uint64_t s = 12345;
+    auto uniform = [&s]() { // a small LCG: the test must not depend on a library's generator
+      s = s * 6364136223846793005ull + 1442695040888963407ull;
+      return double(s >> 11) * 0x1.0p-53;
+    };
+    const double a = 1.0e-3; // lattice spacing: radii in [0.45, 0.55] mm touch or nearly
+    for (int i = 0; i < 11; ++i)
+      for (int j = 0; j < 12; ++j)
+        for (int k = 0; k < 10; ++k)
+          b.grains.add(Vec3((i + 0.8) * a + 0.05 * a * uniform(), (j + 0.5) * a + 0.05 * a * uniform(),
+                            (k + 0.8) * a + 0.05 * a * uniform()),
+                       0.45e-3 + 0.1e-3 * uniform(), 2600.0);
+    b.set_time_step_factor(0.1);
+    b.initialize();
+    return b;
+  };
+  const double w = 0.02;
+  ShearBox contacts = jittered_lattice(), reach = jittered_lattice();
+  reach.wetting = WettingReach::rupture_distance;
+  contacts.set_water_content(w);
+  reach.set_water_content(w);
+
+  // Independent: every grain pair, gaps with the minimum image along y.
+  const Grains &g = reach.grains;
+  const std::size_t n = g.size();
+  std::vector<std::pair<double, double>> gap_rsum;
+  double sum_contacts = 0.0;
+  std::size_t n_touching = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j)
+      {
+        Vec3 d = g.x[j] - g.x[i];
+        d.y() -= reach.width * std::round(d.y() / reach.width);
+        const double rs = g.r[i] + g.r[j], gap = d.norm() - rs;
+        if (gap <= 0.0)
+          sum_contacts += rs, ++n_touching;
+        else
+          gap_rsum.emplace_back(gap, rs);
+      }
+  ASSERT_GT(n_touching, 100u);
+  const double total = w * 2600.0 * reach.solid_volume() / 1000.0;
+  // No pair beyond the reach of the contacts' share (the largest share) can join.
+  const double hi_share = total / sum_contacts;
+  gap_rsum.erase(std::remove_if(gap_rsum.begin(), gap_rsum.end(),
+                                [&](const auto &p) { return p.first > std::cbrt(hi_share * p.second); }),
+                 gap_rsum.end());
+  auto within = [&](double q, std::size_t *count) {
+    double s = sum_contacts;
+    std::size_t c = n_touching;
+    for (const auto &[gap, rs] : gap_rsum)
+      if (gap <= std::cbrt(q * rs))
+        s += rs, ++c;
+    if (count)
+      *count = c;
+    return s;
+  };
+  double lo = 0.0, hi = hi_share;
+  for (int it = 0; it < 200; ++it)
+    {
+      const double q = 0.5 * (lo + hi);
+      (q * within(q, nullptr) <= total ? lo : hi) = q;
+    }
+  std::size_t expected = 0;
+  const double share = total / within(lo, &expected);
+
+  std::size_t bridged = 0, bridged_contacts = 0;
+  for (const auto &P : reach.pairs())
+    if (P.wall < 0 && (P.state & Pair::has_bridge))
+      {
+        ++bridged;
+        const double rs = g.r[P.i] + g.r[P.j];
+        EXPECT_NEAR(P.bridge.volume, share * rs, 1e-12 * share * rs);
+        EXPECT_LE(reach.branch(P).norm() - rs, P.bridge.law.rupture_distance);
+      }
+  for (const auto &P : contacts.pairs())
+    bridged_contacts += P.wall < 0 && (P.state & Pair::has_bridge);
+  std::printf("%zu contacts, %zu bridges at the rupture distance (expected %zu)\n", n_touching, bridged, expected);
+  EXPECT_EQ(bridged, expected);
+  EXPECT_EQ(bridged_contacts, n_touching);
+  EXPECT_GT(bridged, n_touching + n_touching / 2) << "the reach adds pairs at a distance";
+  EXPECT_NEAR(reach.water_in_bridges(), total, 1e-12 * total);
+  EXPECT_NEAR(contacts.water_in_bridges(), total, 1e-12 * total);
 }

@@ -1040,6 +1040,8 @@ ShearTestResult run_shear_test(const ShearTestSpec &spec)
         }
     }
   progress.finish();
+  if (!spec.sheared_sample_out.empty())
+    box.save_sample(spec.sheared_sample_out);
   if (!spec.history_csv.empty())
     csv.flush();
   r.residual_shear_stress = mean(window_tau);

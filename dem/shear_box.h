@@ -237,6 +237,7 @@ struct ShearTestSpec
   std::int64_t max_relax_steps = 10000;  ///< per relaxation (dry load, then wet) [steps]
   std::int64_t max_preparation_steps = 400000;
   std::string  sample_in, sample_out;    ///< load a prepared sample / save the prepared one
+  std::string  sheared_sample_out;       ///< save the sample at the end of shearing (empty: not)
   std::string  history_csv;              ///< empty: no CSV
   std::int64_t output_interval = 200;    ///< steps per CSV row (values averaged over them)
   bool         progress = false;

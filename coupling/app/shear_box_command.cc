@@ -70,6 +70,8 @@ void declare_box(ParameterHandler &prm)
   declare(prm, "sample file", "", FileName(),
           "Start from a sample saved by 'save sample' (skips the deposition).");
   declare(prm, "save sample", "", FileName(), "Save the prepared (dry, deposited) sample here.");
+  declare(prm, "save sheared sample", "", FileName(),
+          "Save the sample at the end of shearing here (grains and box state, the format of `save sample`).");
   declare(prm, "time step factor", "0.3", Double(1e-6, 0.5), "dt = factor sqrt(m_min/k_n) [-].");
   declare(prm, "verlet skin", "0.15", Double(0.01, 2.0), "Verlet skin / <D> [-] (speed only).");
   declare(prm, "relax tolerance", "0.02", Double(0.0),
@@ -128,6 +130,7 @@ int run(ParameterHandler &prm, const RunContext &)
   s.zone_half_thickness = prm.get_double("shear zone half thickness");
   s.sample_in  = prm.get("sample file");
   s.sample_out = prm.get("save sample");
+  s.sheared_sample_out = prm.get("save sheared sample");
   s.time_step_factor = prm.get_double("time step factor");
   s.skin_factor      = prm.get_double("verlet skin");
   s.relax_ufr        = prm.get_double("relax tolerance");

@@ -111,7 +111,16 @@ TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
   base.sample_out = ::testing::TempDir() + "/box_sample.txt";
   ShearTestSpec prep = base;
   prep.travel = 1e-5;
-  run_shear_test(prep); // prepares and saves the sample
+  prep.sheared_sample_out = ::testing::TempDir() + "/box_sheared.txt";
+  run_shear_test(prep); // prepares and saves the sample, and the sample after its short travel
+  {
+    ShearBox end;
+    end.load_sample(prep.sheared_sample_out);
+    EXPECT_EQ(end.grains.size(), base.n_grains);
+    // The shear stops at the first step that reaches the travel (a step is ~1e-5 s; 1 ms bounds it).
+    EXPECT_GE(end.displacement, prep.travel);
+    EXPECT_LT(end.displacement, prep.travel + prep.shear_velocity * 1e-3);
+  }
   base.sample_out.clear();
   base.sample_in = ::testing::TempDir() + "/box_sample.txt";
 

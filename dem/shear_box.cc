@@ -183,6 +183,12 @@ bool ShearBox::needs_rebuild() const
   return 2.0 * std::sqrt(max_disp2_) + walls_moved > 0.9 * skin_;
 }
 
+std::pair<double, double> ShearBox::bond_radii(const BoxPair &P) const
+{
+  const double rj = grains.r[P.j];
+  return {P.wall < 0 ? grains.r[P.i] : rj, rj}; // a wall: the grain's mirror image
+}
+
 void ShearBox::rebuild()
 {
   const std::size_t n = grains.size();
@@ -192,7 +198,7 @@ void ShearBox::rebuild()
         for (auto &P : pairs_)
           if (P.state & Pair::has_bridge)
             {
-              const double rj = grains.r[P.j], ri = P.wall < 0 ? grains.r[P.i] : rj; // a wall: mirror image
+              const auto [ri, rj] = bond_radii(P);
               f(ri + rj, ri, rj, P.bridge);
             }
       });
@@ -532,49 +538,50 @@ void ShearBox::set_water_content(double w)
     {
       const auto   walls_now = walls();
       const double total     = w * material.density * solid_volume() / material.water_density;
-      auto contact_sum = [&](const BoxPair &P, double &rsum) {
+      auto touching = [&](const BoxPair &P) {
         if (P.wall < 0)
-          {
-            rsum = grains.r[P.i] + grains.r[P.j];
-            return branch(P).norm() <= rsum;
-          }
-        if (!wall_bridges)
-          return false;
+          return branch(P).norm() <= grains.r[P.i] + grains.r[P.j];
         Vec3 nrm;
         double dist;
-        rsum = 2.0 * grains.r[P.j];
-        return wall_geometry(walls_now[P.wall], grains.x[P.j], nrm, dist) && dist <= grains.r[P.j];
+        return wall_bridges && wall_geometry(walls_now[P.wall], grains.x[P.j], nrm, dist) && dist <= grains.r[P.j];
       };
-      double sum = 0.0, rsum = 0.0;
-      for (const auto &P : pairs_)
-        if (contact_sum(P, rsum))
-          sum += rsum;
+      // Marks the contacts in `bonded` and returns the sum of their R_i + R_j.
+      std::vector<char> bonded;
+      auto bond_contacts = [&]() {
+        bonded.assign(pairs_.size(), 0);
+        double s = 0.0;
+        for (std::size_t p = 0; p < pairs_.size(); ++p)
+          if ((bonded[p] = touching(pairs_[p])))
+            {
+              const auto [r1, r2] = bond_radii(pairs_[p]);
+              s += r1 + r2;
+            }
+        return s;
+      };
+      const double sum = bond_contacts();
       water.total   = total;
       water.content = w;
       water.free    = total;
       water.share   = sum > 0.0 ? total / sum : 0.0;
-      std::vector<char> bonded(pairs_.size(), 0);
-      for (std::size_t p = 0; p < pairs_.size(); ++p)
-        bonded[p] = contact_sum(pairs_[p], rsum);
       if (wetting == WettingReach::rupture_distance && water.share > 0.0)
         {
           // The contacts' share is the largest q of all (any added pair lowers it): list every
           // pair within the reach of that share, then find the fixed point on that list.
           update_range();
           rebuild();
-          bonded.assign(pairs_.size(), 0);
+          const double sum_contacts = bond_contacts();
+          const double reach        = 1.0 + 0.5 * material.contact_angle;
+          struct Apart
+          {
+            double      gap, rsum;
+            std::size_t p;
+          };
+          std::vector<Apart> apart; // grain pairs not in contact
           for (std::size_t p = 0; p < pairs_.size(); ++p)
-            bonded[p] = contact_sum(pairs_[p], rsum);
-          const double reach = 1.0 + 0.5 * material.contact_angle;
-          std::vector<std::pair<double, double>> gap_rsum; // grain pairs apart, gap > 0
-          double sum_contacts = 0.0;
-          for (std::size_t p = 0; p < pairs_.size(); ++p)
-            if (bonded[p] && contact_sum(pairs_[p], rsum))
-              sum_contacts += rsum;
-            else if (pairs_[p].wall < 0)
+            if (!bonded[p] && pairs_[p].wall < 0)
               {
                 const double rs = grains.r[pairs_[p].i] + grains.r[pairs_[p].j];
-                gap_rsum.emplace_back(branch(pairs_[p]).norm() - rs, rs);
+                apart.push_back({branch(pairs_[p]).norm() - rs, rs, p});
               }
           // G(q) = q (sum over the contacts and the pairs within reach(q rsum)^(1/3) of rsum) is
           // non-decreasing in q, and G(share of the contacts) >= V_w: bisect for the largest q
@@ -582,9 +589,9 @@ void ShearBox::set_water_content(double w)
           // of the set stays within its own rupture distance).
           auto sum_within = [&](double q) {
             double s = sum_contacts;
-            for (const auto &[g, rs] : gap_rsum)
-              if (g <= reach * std::cbrt(q * rs))
-                s += rs;
+            for (const Apart &a : apart)
+              if (a.gap <= reach * std::cbrt(q * a.rsum))
+                s += a.rsum;
             return s;
           };
           double lo = 0.0, hi = water.share;
@@ -593,24 +600,18 @@ void ShearBox::set_water_content(double w)
               const double q = 0.5 * (lo + hi);
               (q * sum_within(q) <= total ? lo : hi) = q;
             }
-          sum = sum_within(lo);
-          water.share = total / sum;
-          for (std::size_t p = 0; p < pairs_.size(); ++p)
-            if (!bonded[p] && pairs_[p].wall < 0)
-              {
-                const double rs = grains.r[pairs_[p].i] + grains.r[pairs_[p].j];
-                bonded[p] = branch(pairs_[p]).norm() - rs <= reach * std::cbrt(lo * rs);
-              }
+          water.share = total / sum_within(lo);
+          for (const Apart &a : apart)
+            bonded[a.p] = a.gap <= reach * std::cbrt(lo * a.rsum);
         }
       for (std::size_t p = 0; p < pairs_.size(); ++p)
         if (water.share > 0.0 && bonded[p])
           {
             BoxPair &P = pairs_[p];
-            rsum = P.wall < 0 ? grains.r[P.i] + grains.r[P.j] : 2.0 * grains.r[P.j];
-            P.bridge.volume = water.share * rsum;
+            const auto [r1, r2] = bond_radii(P);
+            P.bridge.volume = water.share * (r1 + r2);
             water.free -= P.bridge.volume;
-            const double r1 = P.wall < 0 ? grains.r[P.i] : grains.r[P.j];
-            P.bridge.law = law::soulie_bridge(r1, grains.r[P.j], P.bridge.volume, material.surface_tension,
+            P.bridge.law = law::soulie_bridge(r1, r2, P.bridge.volume, material.surface_tension,
                                               material.contact_angle);
             P.state |= Pair::has_bridge;
           }

@@ -23,6 +23,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dem/cell.h"
@@ -169,6 +170,9 @@ private:
   bool needs_rebuild() const;
   void rebuild();
   void update_range();
+  /// Radii of a bond as the bridge law takes them (R1, R2); a wall bond is the grain's own
+  /// radius twice (the wall is its mirror image), so R1 + R2 is the share's weight R_i + R_j.
+  std::pair<double, double> bond_radii(const BoxPair &P) const;
 
   std::vector<BoxPair> pairs_;      ///< grain-grain pairs first, then grain-wall pairs
   std::size_t          n_grain_pairs_ = 0;

@@ -8,8 +8,10 @@
 //                           [--wetting contacts|rupture-distance]
 //
 // --travel sets the horizontal travel of the upper frame in mm (8 by default, 2.5 quick) and
-// --window-from the start of the residual window as a fraction of it (0.625: u in [5, 8] mm); --waters (mass fractions, e.g. 0.01 for 1 %) and
-// --stresses (Pa) replace the campaign's 5 x 3 grid, e.g. to run a few cases further.
+// --window-from the start of the residual window as a fraction of it (0.625: u in [5, 8] mm).
+// --waters (mass fractions, e.g. 0.01 for 1 %) and --stresses (Pa) replace the campaign's
+// 5 x 3 grid, e.g. to run a few cases further. --wetting rupture-distance also bridges the
+// pairs within reach at wetting (dem::WettingReach), an exploration of z.
 //
 // The grain parameters are set once here (and in examples/shear_box/main.prm), never per water
 // content: glass (rho_s = 2600 kg/m^3), k_n = 400 N/m (k_n/(sigma <D>) = 1200 at 200 Pa, the
@@ -200,20 +202,19 @@ std::vector<double> number_list(const char *option, const std::string &text, dou
   return v;
 }
 
-/// One number in [lo, hi] into x; false (after the same message) otherwise.
+/// One number in [lo, hi] into x; false (after a message) otherwise.
 bool one_number(const char *option, const std::string &text, double lo, double hi, const char *unit, double &x)
 {
-  const auto v = text.find(',') == std::string::npos ? number_list(option, text, lo, hi, unit)
-                                                     : std::vector<double>{};
-  if (v.size() != 1)
+  const auto v = number_list(option, text, lo, hi, unit);
+  if (v.size() == 1)
     {
-      if (text.find(',') != std::string::npos)
-        std::cerr << "bench_seed_table1: " << option << " '" << text << "' is not allowed: one number in [" << lo
-                  << ", " << hi << "] " << unit << "\n";
-      return false;
+      x = v[0];
+      return true;
     }
-  x = v[0];
-  return true;
+  if (!v.empty())
+    std::cerr << "bench_seed_table1: " << option << " '" << text << "' is not allowed: one number in [" << lo
+              << ", " << hi << "] " << unit << "\n";
+  return false;
 }
 } // namespace
 

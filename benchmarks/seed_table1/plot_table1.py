@@ -91,7 +91,8 @@ def read_history(path):
 def window_trends(h, u_from):
     """Steadiness of a run over its residual window: least-squares slopes of the plate rise
     (dh/du, the dilation rate) and of tau (Pa per mm of travel). Both near zero at a steady
-    (critical) state; a positive dh/du means tau = F/S still pays for lifting the plate."""
+    (critical) state. A positive dh/du can mean that tau = F/S still pays for lifting the plate, or
+    (at the lowest stress) that the cap rests on a heave at the pushing wall (see the discussion)."""
     u = h["displacement [m]"]
     m = u >= u_from
     if m.sum() < 3:
@@ -114,7 +115,8 @@ def main():
     tab_per = table(per, "sample") if len(per) >= 1 else None
 
     result = {k: tab[k] for k, _ in KEYS}
-    # Cohesion per w at the slope of all runs: the least-squares intercept once tan(phi) is fixed.
+    # Cohesion per w with the slope fixed to the mean tan phi of the five fits (phi independent of
+    # w): the least-squares intercept once the slope is fixed.
     c_common = {w: float(np.mean([r["tau_Pa"] - tab["tan_phi"] * r["sigma_n_Pa"] for r in rs])) for w, rs in box.items()}
     result["by_water_content"] = tab["by_water_content"]
     result["kappa_N_per_m"] = tab["kappa_N_per_m"]
@@ -222,7 +224,6 @@ def main():
               "", "## Yield loci per water content", "", "| w | c (Pa) | tan phi | R^2 | c at common tan phi (Pa) |" +
               (" c periodic (Pa) | tan phi periodic |" if tab_per else ""), "|---|---|---|---|---|" + ("---|---|" if tab_per else "")]
     per_by_w = {x["w"]: x for x in tab_per["by_water_content"]} if tab_per else {}
-    # Cohesion with the slope fixed to the mean tan phi of the five fits (phi independent of w).
     result["c_at_common_tan_phi_Pa"] = [{"w": w, "c_Pa": c} for w, c in c_common.items()]
     for x in tab["by_water_content"]:
         row = "| %g %% | %.1f | %.3f | %.3f | %.1f |" % (100 * x["w"], x["c_Pa"], x["tan_phi"], x["r2"], c_common[x["w"]])

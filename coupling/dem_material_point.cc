@@ -284,6 +284,8 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
     }
   dem_update_stats().wall_s.push_back(trial_wall_);
   dem_update_stats().steps.push_back(static_cast<double>(trial_response_.steps));
+  dem_update_stats().relax_steps.push_back(static_cast<double>(trial_response_.relax_steps));
+  dem_update_stats().unrelaxed += trial_response_.relaxed ? 0 : 1;
   dem_update_stats().largest_cell_grains = std::max(dem_update_stats().largest_cell_grains, trial_.grains.size());
   return answer();
 }

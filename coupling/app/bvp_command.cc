@@ -1007,11 +1007,14 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
           const auto &st = coupling::dem_update_stats();
           const auto walls = dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.wall_s);
           const auto steps = dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.steps);
-          std::vector<double> w, n;
+          std::vector<double> w, n, relax;
           for (const auto &v : walls)
             w.insert(w.end(), v.begin(), v.end());
           for (const auto &v : steps)
             n.insert(n.end(), v.begin(), v.end());
+          for (const auto &v : dealii::Utilities::MPI::gather(MPI_COMM_WORLD, st.relax_steps))
+            relax.insert(relax.end(), v.begin(), v.end());
+          const long unrelaxed = dealii::Utilities::MPI::sum(static_cast<long>(st.unrelaxed), MPI_COMM_WORLD);
           const long reused = dealii::Utilities::MPI::sum(static_cast<long>(st.reused), MPI_COMM_WORLD);
           const long tangent_answers = dealii::Utilities::MPI::sum(static_cast<long>(st.tangent_answers), MPI_COMM_WORLD);
           const long skipping_answers = dealii::Utilities::MPI::sum(static_cast<long>(st.skipping_answers), MPI_COMM_WORLD);
@@ -1030,6 +1033,11 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
           io::Json c;
           if (root && !w.empty() && !step_wall.empty())
             {
+              auto quantile = [](std::vector<double> v, double q) {
+                const auto k = static_cast<std::size_t>(q * (v.size() - 1));
+                std::nth_element(v.begin(), v.begin() + k, v.end());
+                return v[k];
+              };
               auto median = [](std::vector<double> v) {
                 std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
                 return v[v.size() / 2];
@@ -1068,6 +1076,15 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
               c.set("cell_update_wall_s_max", *std::max_element(w.begin(), w.end()));
               c.set("dem_steps_per_update_median", median(n));
               c.set("dem_steps_per_update_max", *std::max_element(n.begin(), n.end()));
+              // Where the DEM steps go: the mean against the median shows the weight of the
+              // long updates (large increments of band cells, relaxations that run to the cap).
+              const double steps_sum = std::accumulate(n.begin(), n.end(), 0.0);
+              c.set("dem_steps_per_update_mean", steps_sum / n.size());
+              c.set("dem_steps_per_update_p90", quantile(n, 0.9));
+              c.set("share_of_dem_steps_in_relaxation",
+                    std::accumulate(relax.begin(), relax.end(), 0.0) / std::max(steps_sum, 1.0));
+              c.set("share_of_updates_unrelaxed", double(unrelaxed) / w.size());
+              c.set("cell_update_wall_s_mean", dem_total / w.size());
               c.set("dem_wall_s_sum_over_ranks", dem_total);
               c.set("dem_wall_s_busiest_rank", dem_max_rank);
               c.set("share_of_wall_time_in_dem_busiest_rank", dem_max_rank / run_s);

@@ -20,5 +20,18 @@ assert all(math.isfinite(r[col]) for r in data), "NaN in the history"
 assert last > 300.0 * 1.05, "axial stress %g Pa does not exceed the confinement 300 Pa" % last
 s = json.load(open(d + "/summary.json"))
 assert s["command"] == "bvp"
+# Where the DEM steps go. Every DEM run takes at least 'minimum steps per update' (20) and one
+# relaxation window (100) of at most 'maximum relax steps' (500), in whole windows.
+c = s["results"]["dem_costs"]
+n_mean, n_med, n_p90, n_max = (c["dem_steps_per_update_" + k] for k in ("mean", "median", "p90", "max"))
+relax_share, unrelaxed = c["share_of_dem_steps_in_relaxation"], c["share_of_updates_unrelaxed"]
+print("DEM steps per update: mean", n_mean, "median", n_med, "p90", n_p90, "max", n_max,
+      "; relaxation share", relax_share, "; unrelaxed", unrelaxed)
+assert 120 <= n_med <= n_p90 <= n_max, "step quantiles out of order or below 20 + 100"
+assert 120 <= n_mean <= n_max
+relax_mean = relax_share * n_mean
+assert 100 - 1e-9 <= relax_mean <= 500 + 1e-9, "mean relaxation %g steps outside [100, 500]" % relax_mean
+assert 0.0 <= unrelaxed <= 1.0
+assert c["cell_update_wall_s_mean"] > 0
 print("ok")
 PY

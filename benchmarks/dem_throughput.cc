@@ -6,9 +6,13 @@
 //   repetitions go in rounds that time every scene once, so that the cost per particle-step of
 //   the larger cell over the smaller one is a ratio within a round (also reported).
 //   dry: Cundall-Strack spring k_t = 2/7 k_n.
-//   wet: the seed paper's laws (eq. 1-4): viscous Coulomb friction with gamma_t = 0.5 N s/m
-//        (Coulomb cap reached above |v_s| ~ mu f_n / gamma_t ~ 2 mm/s at 1 kPa), w = 1 %,
-//        gamma = 0.073 N/m, theta = 0.
+//   wet: the seed paper's laws (eq. 1-4): viscous Coulomb friction with gamma_t = 0.08 N s/m
+//        (Coulomb cap reached above |v_s| ~ mu f_n / gamma_t ~ 11 mm/s at 1 kPa), w = 1 %,
+//        gamma = 0.073 N/m, theta = 0. This gamma_t keeps the explicit viscous friction stable
+//        at this dt: 7 gamma_t dt / m_min = 0.48, below the limit 0.5 of
+//        law::viscous_friction_time_step_limit. Until 2026-12-16 it was 0.5 N s/m (3.0): the
+//        contacts of the lightest grains chattered at the Coulomb cap, and the wet figures were
+//        those of that state.
 // Usage: bench_dem_throughput OUT.json [sizes...]   (default sizes 1000 8000)
 #include <algorithm>
 #include <chrono>
@@ -71,7 +75,8 @@ PeriodicCell warmed_up(PeriodicCell c, bool wet)
   if (wet)
     {
       c.material.tangential_law       = TangentialLaw::viscous_coulomb;
-      c.material.tangential_viscosity = 0.5;
+      c.material.tangential_viscosity = 0.08;
+      check_viscous_time_step(c.material, c.dt, *std::min_element(c.grains.m.begin(), c.grains.m.end()), 0.1);
       c.set_water_content(0.01);
     }
   else

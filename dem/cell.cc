@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 
 namespace meniscus::dem
 {
@@ -210,6 +211,23 @@ double PeriodicCell::critical_time_step() const
   return std::sqrt(m_min / material.normal_stiffness);
 }
 
+void check_viscous_time_step(const Material &m, double dt, double m_min, double factor, bool forcible)
+{
+  if (m.tangential_law != TangentialLaw::viscous_coulomb)
+    return;
+  const double limit = law::viscous_friction_time_step_limit(m.tangential_viscosity, m_min);
+  if (dt <= limit)
+    return;
+  std::ostringstream msg;
+  msg << "time step factor = " << factor << " gives dt = " << dt << " s, above the stable limit of the viscous "
+      << "friction (seed paper eq. 2) m_min / (14 gamma_t) = " << limit << " s at tangential viscosity = "
+      << m.tangential_viscosity << " N s/m and a lightest grain of " << m_min << " kg (beyond it the contacts "
+      << "chatter at the Coulomb cap); allowed: time step factor <= " << factor * limit / dt
+      << ", or tangential viscosity <= " << m.tangential_viscosity * limit / dt
+      << " N s/m at this factor" << (forcible ? ", or set 'force time step'" : "");
+  throw InputError(msg.str());
+}
+
 void PeriodicCell::set_time_step_factor(double factor, bool force)
 {
   // 0.5: leapfrog on a grain held by several springs, with the rotational inertia 2/5 m r^2
@@ -222,6 +240,8 @@ void PeriodicCell::set_time_step_factor(double factor, bool force)
                      " exceeds the stable limit " + std::to_string(max_factor) +
                      " (dt = factor * sqrt(m_min/k_n)); set 'force time step' to run anyway");
   dt = factor * critical_time_step();
+  if (!force)
+    check_viscous_time_step(material, dt, *std::min_element(grains.m.begin(), grains.m.end()), factor, true);
 }
 
 double PeriodicCell::solid_volume() const

@@ -44,6 +44,12 @@ struct Material
   double water_density    = 1000.0;     ///< rho_w [kg/m^3]
 };
 
+/// Refuses (InputError) a time step dt [s] above the stable limit of the viscous friction of
+/// eq. 2 (law::viscous_friction_time_step_limit) when `m` uses that law; m_min: the lightest
+/// grain [kg]; factor: the time step factor that gave dt, for the message; forcible: the
+/// message offers 'force time step'.
+void check_viscous_time_step(const Material &m, double dt, double m_min, double factor, bool forcible = false);
+
 /// Grains as structure of arrays; x are Cartesian positions of the representative images.
 struct Grains
 {

@@ -73,6 +73,7 @@ void ShearBox::set_time_step_factor(double factor)
     throw InputError("time step factor: the box has no grains yet");
   const double m_min = *std::min_element(grains.m.begin(), grains.m.end());
   dt = factor * std::sqrt(m_min / material.normal_stiffness);
+  check_viscous_time_step(material, dt, m_min, factor);
 }
 
 std::vector<BoxWall> ShearBox::walls() const

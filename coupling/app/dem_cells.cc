@@ -23,6 +23,13 @@ void declare_dem_cells(ParameterHandler &prm)
   declare(prm, "number of packings", "1", Integer(1, 1000),
           "Size of the packing library; each Gauss point takes packing hash(x) mod this, with "
           "seeds 'seed', 'seed'+1, ... of the Packing subsection.");
+  declare(prm, "update time step factor", "0", Double(0.0, 0.5),
+          "dt = factor * sqrt(m_min / k_n) [-] of the Gauss-point cells once prepared (their "
+          "updates, and the wetting or re-pressuring of a point's cell); 0: the Numerics 'time "
+          "step factor' of the preparation. The packing library is always prepared with the "
+          "latter, so this changes how the updates are integrated, not the sample. At a given "
+          "inertial number the strain per step grows with dt: raise 'maximum strain per step' "
+          "with it, or that cap sets the steps of an increment.");
   declare(prm, "water content", "0", Anything(),
           "Water content w = m_w/m_s [-] as a function of x, y (and z) [m] and of the pseudo-time "
           "t [-] of the load program, e.g. 0.01, 0.01*(y > 0.05), or 0.01 + 0.02*min(max(t-1, 0), 1) "
@@ -153,6 +160,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   auto settings = std::make_shared<coupling::DemPointSettings>();
   prm.enter_subsection("DEM cells");
   const int n_packings = prm.get_integer("number of packings");
+  const double update_dt_factor = prm.get_double("update time step factor");
   cells->water_expression = prm.get("water content");
   auto &h = settings->homogenization;
   h.inertial_number     = prm.get_double("inertial number");
@@ -211,6 +219,8 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
       dem::ProgramRunner(c, p).run();
       c.L.setZero();
       c.compute_stiffness = false; // strain-driven from now on: no servo
+      if (update_dt_factor > 0.0)
+        c.set_time_step_factor(update_dt_factor);
       cells->library.push_back(std::move(c));
     }
   // Relative to the cells as prepared: a packing read from a cell file or a sphere list has

@@ -33,7 +33,9 @@ void declare_dem_material(ParameterHandler &prm)
                     "k_t / k_n of the Cundall-Strack spring [-] (2/7 by default).");
   declare(prm, "tangential viscosity", "0.5", Double(0.0),
                     "gamma_t of the viscous-regularised Coulomb law [N s/m]. Coulomb sliding is "
-                    "reached for |v_s| > mu f_n / gamma_t.");
+                    "reached for |v_s| > mu f_n / gamma_t. Integrated explicitly it needs "
+                    "dt <= m_min / (14 gamma_t) (m_min: the lightest grain), beyond which the contacts "
+                    "chatter at the Coulomb cap: a time step factor above that is refused.");
   declare(prm, "surface tension", "0.073", Double(0.0), "Liquid surface tension gamma [N/m].");
   declare(prm, "contact angle", "0", Double(0.0, 1.5707963),
                     "Liquid-solid contact angle theta [rad].");

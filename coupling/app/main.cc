@@ -143,7 +143,7 @@ int main(int argc, char **argv)
     }
   catch (const dem::InputError &e)
     {
-      return fail_run(exit_bad_input, std::string(e.what()));
+      return fail_run(exit_bad_input, "parameter file '" + file + "': " + e.what());
     }
   catch (const std::exception &e)
     {

@@ -30,6 +30,8 @@ expect 2 "density" -- "$meniscus" rve "$(p inf.prm 'subsection Material\n  set d
 expect 2 "normal stiffness" -- "$meniscus" rve "$(p neg.prm 'subsection Material\n  set normal stiffness = -1e4\nend\n')"
 expect 2 "minimum diameter" -- "$meniscus" rve "$(p diam.prm 'subsection Packing\n  set minimum diameter = 0.003\nend\n')"
 expect 2 "time step factor" -- "$meniscus" rve "$(p dt.prm 'subsection Numerics\n  set time step factor = 0.8\nend\n')"
+# the viscous friction's own limit (dt <= m_min / (14 gamma_t)), known once the grains are
+expect 2 "visc.prm': time step factor = 0.1 .* viscous friction .*tangential viscosity <= [0-9.e-]+ N s/m" -- "$meniscus" rve "$(p visc.prm "set output directory = $work/visc\nset number of stages = 0\nsubsection Packing\n  set number of grains = 20\nend\nsubsection Material\n  set tangential law = viscous-coulomb\n  set tangential viscosity = 0.5\nend\n")"
 expect 2 "cell file.*cannot be opened" -- "$meniscus" rve "$(p cell.prm "set output directory = $work/out\nset number of stages = 0\nsubsection Packing\n  set cell file = $work/none.cell\nend\n")"
 expect 2 "not a Meniscus cell file" -- "$meniscus" rve "$(p cell2.prm "set output directory = $work/out\nset number of stages = 0\nsubsection Packing\n  set cell file = $work/type.prm\nend\n")"
 expect 2 "Stage 1|strain path" -- "$meniscus" rve "$(p path.prm "set output directory = $work/out\nsubsection Packing\n  set number of grains = 20\nend\nsubsection Stage 1\n  set type = path\n  set path file = $work/nofile.csv\nend\n")"

@@ -5,6 +5,10 @@ add_test(NAME coupled_biaxial_tiny
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_biaxial.sh $<TARGET_FILE:meniscus>
                  ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
 set_tests_properties(coupled_biaxial_tiny PROPERTIES LABELS "regression")
+add_test(NAME coupled_update_time_step
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_update_dt.sh $<TARGET_FILE:meniscus>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
+set_tests_properties(coupled_update_time_step PROPERTIES LABELS "regression")
 add_test(NAME coupled_wetting_stage
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_wetting.sh $<TARGET_FILE:meniscus>
                  ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)

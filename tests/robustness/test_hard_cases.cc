@@ -9,9 +9,11 @@
 // in a gas). This file extends them where they stop.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <sstream>
 #include <unistd.h>
@@ -458,6 +460,43 @@ void check_dry_cycles(int n_cycles)
   EXPECT_LT(c.pairs().size(), 1.2 * pairs0);
 }
 } // namespace
+
+// The viscous friction of eq. 2 integrated explicitly has a time step limit of its own,
+// m_min / (14 gamma_t) (law::viscous_friction_time_step_limit), far below the springs' one for
+// a large gamma_t. Just below it a packing at rest stays at rest; at three times it, forced, the
+// contacts chatter at the Coulomb cap (this packing: 40 % of them at the cap, an unbalanced
+// force ratio of 0.29; at rest, below the limit: none, 0). Just above it the step is refused.
+TEST(HardCases, ViscousFrictionChattersAboveItsTimeStepLimitWhichIsRefused)
+{
+  PeriodicCell base = loaded_packing();
+  base.material.friction             = 0.4;
+  base.material.tangential_law       = TangentialLaw::viscous_coulomb;
+  base.material.tangential_viscosity = 0.5;
+  const double m_min  = *std::min_element(base.grains.m.begin(), base.grains.m.end());
+  const double at_limit = law::viscous_friction_time_step_limit(0.5, m_min) / base.critical_time_step();
+  ASSERT_LT(at_limit, 0.1) << "this gamma_t must make the viscous limit the binding one";
+  {
+    PeriodicCell c = base;
+    EXPECT_NO_THROW(c.set_time_step_factor(0.999 * at_limit));
+    EXPECT_THROW(c.set_time_step_factor(1.001 * at_limit), InputError);
+    EXPECT_NO_THROW(c.set_time_step_factor(1.001 * at_limit, /*force=*/true));
+  }
+  auto at_rest = [&](double factor) {
+    PeriodicCell c = base;
+    c.set_time_step_factor(factor, /*force=*/true);
+    c.run(static_cast<std::int64_t>(2000.0 / factor)); // the same physical time for both
+    EXPECT_TRUE(all_finite(c));
+    return std::make_pair(double(c.n_sliding()) / std::max<std::int64_t>(c.n_contacts(), 1), c.unbalanced_force_ratio());
+  };
+  const auto [quiet_share, quiet_ufr] = at_rest(0.999 * at_limit);
+  const auto [loud_share, loud_ufr]   = at_rest(3.0 * at_limit);
+  std::cout << "at the limit: " << quiet_share << " of the contacts at the cap, ufr " << quiet_ufr
+            << "; at 3x: " << loud_share << ", ufr " << loud_ufr << "\n";
+  EXPECT_LT(quiet_share, 0.01);
+  EXPECT_LT(quiet_ufr, 1e-3);
+  EXPECT_GT(loud_share, 0.2);
+  EXPECT_GT(loud_ufr, 0.1);
+}
 
 TEST(HardCases, DryCyclesDissipateAndDoNotDrift) { check_dry_cycles(200); }
 TEST(HardCasesLong, DryThousandCyclesDissipateAndDoNotDrift) { check_dry_cycles(1000); }

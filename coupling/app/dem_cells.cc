@@ -220,7 +220,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
       c.L.setZero();
       c.compute_stiffness = false; // strain-driven from now on: no servo
       if (update_dt_factor > 0.0)
-        c.set_time_step_factor(update_dt_factor);
+        c.set_time_step_factor(update_dt_factor, program.force_time_step);
       cells->library.push_back(std::move(c));
     }
   // Relative to the cells as prepared: a packing read from a cell file or a sphere list has

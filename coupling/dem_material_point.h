@@ -185,7 +185,7 @@ struct DemUpdateStats
 {
   std::vector<double> wall_s; ///< one entry per DEM run (cell update)
   std::vector<double> steps;
-  std::vector<double> relax_steps;  ///< the relaxation's share of steps, per DEM run
+  std::vector<double> relax_steps;  ///< relaxation steps of each DEM run (part of `steps`)
   std::int64_t unrelaxed = 0;       ///< DEM runs whose relaxation ended at 'maximum relax steps'
   std::int64_t reused = 0;          ///< updates answered by reuse (no DEM run, exact)
   std::int64_t tangent_answers = 0; ///< updates answered from the tangent (approximate)

@@ -239,9 +239,10 @@ void PeriodicCell::set_time_step_factor(double factor, bool force)
     throw InputError("time step factor = " + std::to_string(factor) +
                      " exceeds the stable limit " + std::to_string(max_factor) +
                      " (dt = factor * sqrt(m_min/k_n)); set 'force time step' to run anyway");
-  dt = factor * critical_time_step();
-  if (!force)
-    check_viscous_time_step(material, dt, *std::min_element(grains.m.begin(), grains.m.end()), factor, true);
+  const double new_dt = factor * critical_time_step();
+  if (!force) // checked before dt changes: a refused factor leaves the cell as it was
+    check_viscous_time_step(material, new_dt, *std::min_element(grains.m.begin(), grains.m.end()), factor, true);
+  dt = new_dt;
 }
 
 double PeriodicCell::solid_volume() const

@@ -72,8 +72,9 @@ void ShearBox::set_time_step_factor(double factor)
   if (grains.size() == 0)
     throw InputError("time step factor: the box has no grains yet");
   const double m_min = *std::min_element(grains.m.begin(), grains.m.end());
-  dt = factor * std::sqrt(m_min / material.normal_stiffness);
-  check_viscous_time_step(material, dt, m_min, factor);
+  const double new_dt = factor * std::sqrt(m_min / material.normal_stiffness);
+  check_viscous_time_step(material, new_dt, m_min, factor);
+  dt = new_dt;
 }
 
 std::vector<BoxWall> ShearBox::walls() const

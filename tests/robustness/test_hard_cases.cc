@@ -478,7 +478,9 @@ TEST(HardCases, ViscousFrictionChattersAboveItsTimeStepLimitWhichIsRefused)
   {
     PeriodicCell c = base;
     EXPECT_NO_THROW(c.set_time_step_factor(0.999 * at_limit));
+    const double dt = c.dt;
     EXPECT_THROW(c.set_time_step_factor(1.001 * at_limit), InputError);
+    EXPECT_EQ(c.dt, dt) << "a refused time step factor must leave the cell as it was";
     EXPECT_NO_THROW(c.set_time_step_factor(1.001 * at_limit, /*force=*/true));
   }
   auto at_rest = [&](double factor) {

@@ -76,7 +76,7 @@ PeriodicCell warmed_up(PeriodicCell c, bool wet)
     {
       c.material.tangential_law       = TangentialLaw::viscous_coulomb;
       c.material.tangential_viscosity = 0.08;
-      check_viscous_time_step(c.material, c.dt, *std::min_element(c.grains.m.begin(), c.grains.m.end()), 0.1);
+      check_viscous_time_step(c.material, c.dt, c.grains.min_mass(), c.dt / c.critical_time_step());
       c.set_water_content(0.01);
     }
   else

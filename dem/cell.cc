@@ -207,8 +207,7 @@ void Grains::clear_motion()
 
 double PeriodicCell::critical_time_step() const
 {
-  const double m_min = *std::min_element(grains.m.begin(), grains.m.end());
-  return std::sqrt(m_min / material.normal_stiffness);
+  return std::sqrt(grains.min_mass() / material.normal_stiffness);
 }
 
 void check_viscous_time_step(const Material &m, double dt, double m_min, double factor, bool forcible)
@@ -241,7 +240,7 @@ void PeriodicCell::set_time_step_factor(double factor, bool force)
                      " (dt = factor * sqrt(m_min/k_n)); set 'force time step' to run anyway");
   const double new_dt = factor * critical_time_step();
   if (!force) // checked before dt changes: a refused factor leaves the cell as it was
-    check_viscous_time_step(material, new_dt, *std::min_element(grains.m.begin(), grains.m.end()), factor, true);
+    check_viscous_time_step(material, new_dt, grains.min_mass(), factor, true);
   dt = new_dt;
 }
 

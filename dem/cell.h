@@ -11,6 +11,7 @@
 // O(I^2) at the inertial numbers I < 1e-2 of quasi-static loading (documented in doc/dem.md).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -63,6 +64,8 @@ struct Grains
   double      kinetic_energy() const;
   /// Mean magnitude of the net force on a grain [N] (numerator of the unbalanced force ratio).
   double      mean_net_force() const;
+  /// Mass of the lightest grain [kg] (it sets every stable time step).
+  double      min_mass() const { return *std::min_element(m.begin(), m.end()); }
   /// Renumbers the grains along a Morton (Z-order) curve of the cell with lattice h, so that
   /// grains near in space are near in memory: the pair loop then reads its neighbours from
   /// cache. Only for grains that no pair list refers to yet.

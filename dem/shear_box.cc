@@ -71,7 +71,7 @@ void ShearBox::set_time_step_factor(double factor)
                      " is not allowed: it must lie in (0, 0.5] (dt = factor sqrt(m_min/k_n))");
   if (grains.size() == 0)
     throw InputError("time step factor: the box has no grains yet");
-  const double m_min = *std::min_element(grains.m.begin(), grains.m.end());
+  const double m_min = grains.min_mass();
   const double new_dt = factor * std::sqrt(m_min / material.normal_stiffness);
   check_viscous_time_step(material, new_dt, m_min, factor);
   dt = new_dt;

@@ -32,6 +32,8 @@ assert 120 <= n_mean <= n_max
 relax_mean = relax_share * n_mean
 assert 100 - 1e-9 <= relax_mean <= 500 + 1e-9, "mean relaxation %g steps outside [100, 500]" % relax_mean
 assert 0.0 <= unrelaxed <= 1.0
+# an unrelaxed run relaxed for all of its 500 steps, so they alone bound the mean from below
+assert relax_mean >= 500 * unrelaxed - 1e-9, "unrelaxed share %g inconsistent with %g relaxation steps" % (unrelaxed, relax_mean)
 assert c["cell_update_wall_s_mean"] > 0
 print("ok")
 PY

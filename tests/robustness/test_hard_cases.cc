@@ -472,7 +472,7 @@ TEST(HardCases, ViscousFrictionChattersAboveItsTimeStepLimitWhichIsRefused)
   base.material.friction             = 0.4;
   base.material.tangential_law       = TangentialLaw::viscous_coulomb;
   base.material.tangential_viscosity = 0.5;
-  const double m_min  = *std::min_element(base.grains.m.begin(), base.grains.m.end());
+  const double m_min  = base.grains.min_mass();
   const double at_limit = law::viscous_friction_time_step_limit(0.5, m_min) / base.critical_time_step();
   ASSERT_LT(at_limit, 0.1) << "this gamma_t must make the viscous limit the binding one";
   {

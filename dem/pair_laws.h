@@ -35,12 +35,14 @@ inline double damping_ratio_from_restitution(double e)
 /// -gamma_t v_s dt (1/m_i + 1/m_j)(1 + m R^2 / I), and m R^2 / I = 5/2 for spheres, so for the
 /// two lightest grains the factor is S = 7 gamma_t dt / m_min. One contact alone is stable
 /// below S = 2; a light grain held by several contacts, whose rotation couples them, loses
-/// stability earlier. Measured at rest in jammed packings (1 kPa, k_n = 1e4 N/m, mu = 0.4):
-/// 150 grains: quiet up to S = 0.75; at S = 1, 11 % of the contacts at the Coulomb cap and an
-/// unbalanced force ratio of 0.11; S = 1.5: 40 %, 0.29; S = 3: 92 %, 0.30. 400 grains: quiet
-/// up to S = 1; S = 1.2: 0.6 %, 0.012; S = 1.5: 4.7 %, 0.07; S = 3: 53 %, 0.36. Beyond the
-/// onset the contacts chatter at the cap, the sliding velocity changing sign every step. The
-/// limit, S = 0.5, keeps a margin of 1.5 below the earliest onset seen. Infinite for gamma_t = 0.
+/// stability earlier. Measured at rest in jammed packings of 150 and 400 grains (1 kPa,
+/// k_n = 1e4 N/m, mu = 0.4; benchmarks/run.sh viscous_limit): no contact at the Coulomb cap up
+/// to S = 1; S = 1.2: 0.5-0.6 % of them at the cap and an unbalanced force ratio of 0.009-0.012;
+/// S = 1.5: 6 %, 0.06-0.08; S = 3: 56-58 %, 0.34-0.39. With Cundall local damping 0.7 left on
+/// (the hard-case test's packing) the onset comes earlier: 11 % at S = 1, 40 % at S = 1.5.
+/// Beyond the onset the contacts chatter at the cap, the sliding velocity changing sign every
+/// step. The limit, S = 0.5, keeps a margin of 1.5 below the earliest onset seen. Infinite for
+/// gamma_t = 0.
 inline double viscous_friction_time_step_limit(double gamma_t, double m_min)
 {
   return gamma_t > 0.0 ? m_min / (14.0 * gamma_t) : std::numeric_limits<double>::infinity();

@@ -464,8 +464,9 @@ void check_dry_cycles(int n_cycles)
 // The viscous friction of eq. 2 integrated explicitly has a time step limit of its own,
 // m_min / (14 gamma_t) (law::viscous_friction_time_step_limit), far below the springs' one for
 // a large gamma_t. Just below it a packing at rest stays at rest; at three times it, forced, the
-// contacts chatter at the Coulomb cap (this packing: 40 % of them at the cap, an unbalanced
-// force ratio of 0.29; at rest, below the limit: none, 0). Just above it the step is refused.
+// contacts chatter at the Coulomb cap (this packing, with the preparation's local damping 0.7
+// still on: 40 % of them at the cap, an unbalanced force ratio of 0.29; below the limit: none,
+// 3e-7). Just above it the step is refused.
 TEST(HardCases, ViscousFrictionChattersAboveItsTimeStepLimitWhichIsRefused)
 {
   PeriodicCell base = loaded_packing();

@@ -4,7 +4,8 @@
 //   dt = 0.1 sqrt(m_min/k_n); simple shear L_xy = 1 1/s at constant volume; 10000 timed steps
 //   after 2000 of warm-up, repeated 5 times from the warmed-up state (median reported). The
 //   repetitions go in rounds that time every scene once, so that the cost per particle-step of
-//   the larger cell over the smaller one is a ratio within a round (also reported).
+//   the larger cell over the smaller one is a ratio within a round (also reported), and again
+//   with the two cells interleaved by 1000-step chunks (see interleaved_ratios).
 //   dry: Cundall-Strack spring k_t = 2/7 k_n.
 //   wet: the seed paper's laws (eq. 1-4): viscous Coulomb friction with gamma_t = 0.08 N s/m
 //        (Coulomb cap reached above |v_s| ~ mu f_n / gamma_t ~ 11 mm/s at 1 kPa), w = 1 %,
@@ -129,6 +130,37 @@ double median(std::vector<double> v)
   const std::size_t m = v.size() / 2;
   return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
+
+double quantile(std::vector<double> v, double q)
+{
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * (v.size() - 1) + 0.5)];
+}
+
+/// Cost per particle-step of `big` over `small` with the two cells interleaved finely: chunks of
+/// 1000 steps of each in turn (both restarted from their warmed-up states every 10000 steps),
+/// so that both see the same state of the shared machine within a second. The rounds above
+/// alternate whole 10000-step runs, and the machine's speed changes within one of them (the
+/// 8000-grain runs take 6-9 s): their ratios spread from 0.86 to 1.24. Returns the ratio of
+/// each chunk pair.
+std::vector<double> interleaved_ratios(const PeriodicCell &small_warm, const PeriodicCell &big_warm, int chunks)
+{
+  constexpr int chunk_steps = 1000;
+  PeriodicCell small = small_warm, big = big_warm;
+  std::vector<double> r;
+  for (int k = 0; k < chunks; ++k)
+    {
+      if ((k * chunk_steps) % timed_steps == 0)
+        small = small_warm, big = big_warm;
+      const double t0 = cpu_seconds();
+      small.run(chunk_steps);
+      const double t1 = cpu_seconds();
+      big.run(chunk_steps);
+      const double t2 = cpu_seconds();
+      r.push_back(((t2 - t1) / big.grains.size()) / ((t1 - t0) / small.grains.size()));
+    }
+  return r;
+}
 } // namespace
 
 int main(int argc, char **argv)
@@ -226,12 +258,22 @@ int main(int argc, char **argv)
           std::printf("%-6s cost per particle-step at %zu over %zu: median %.3f (rounds %.3f to %.3f)\n",
                       big.wet ? "wet" : "dry", big.n, small.n, m, *std::min_element(r.begin(), r.end()),
                       *std::max_element(r.begin(), r.end()));
+          const std::vector<double> fine = interleaved_ratios(small.warm, big.warm, 20);
+          const double fm = median(fine), f10 = quantile(fine, 0.1), f90 = quantile(fine, 0.9);
+          std::printf("%-6s   interleaved by 1000-step chunks: median %.3f (10 %% to 90 %%: %.3f to %.3f, %zu chunk pairs)\n",
+                      big.wet ? "wet" : "dry", fm, f10, f90, fine.size());
           io::Json j;
           j.set("variant", big.wet ? "wet" : "dry");
           j.set("n_grains", static_cast<long>(big.n));
           j.set("relative_to_n_grains", static_cast<long>(small.n));
           j.set("median", m);
           j.set("rounds", r);
+          io::Json jf;
+          jf.set("median", fm);
+          jf.set("q10", f10);
+          jf.set("q90", f90);
+          jf.set("chunk_pairs", static_cast<long>(fine.size()));
+          j.set("interleaved", jf);
           ratios.push_back(j);
         }
   io::Json out;
@@ -241,6 +283,9 @@ int main(int argc, char **argv)
                       " rounds of N * steps / processor time of the process (one thread), every scene "
                       "timed once per round; time_split, wall_s, cpu_s of the first round");
   out.set("cost_per_particle_step_ratio", ratios);
+  out.set("cost_per_particle_step_ratio_note",
+          "median: of the 5 rounds' ratios; interleaved: median and 10-90 % range of 20 pairs of "
+          "1000-step chunks run in turn (the tighter measurement)");
   out.set("targets", "1000 grains: dry >= 1.5e7, wet >= 1e7 particle-steps/s; no worse per grain at 8000");
   out.set("results", rows);
   io::write_file_atomically(argv[1], out.str() + "\n");

@@ -95,7 +95,7 @@ struct Bridge
   double               volume = 0.0; ///< [m^3]
 };
 
-/// What a bridge formed after wetting receives. At wetting both rules share the water over the
+/// What a bridge formed after wetting receives. At wetting every rule shares the water over the
 /// contacts in proportion to R_i + R_j (the seed paper's global management); they differ later.
 enum class WaterRule
 {
@@ -106,7 +106,14 @@ enum class WaterRule
   /// water is shared again over all bridges in proportion to R_i + R_j (q = V_w / sum), so the
   /// global, homogeneous distribution holds at all times. The free water is zero after each
   /// redistribution and may be negative (an overdraft of new bridges) between two of them.
-  redistribute = 1
+  redistribute = 1,
+  /// Every new contact forms a bridge of q (R_i + R_j) with the share q of the wetting, whatever
+  /// the water balance, and no volume ever changes: the bond volumes stay those of the paper's
+  /// distribution while the number of bonds follows the packing. The water is accounted for,
+  /// not conserved: the free water (total - in bridges) goes negative as bonds accumulate, and
+  /// the water in bridges is reported beside the nominal total. As if each grain's surface film
+  /// fed its new contacts; an exploration of how far the bond count z sets the cohesion.
+  fixed_share = 2
 };
 
 /// How the water volume is shared between bridges. Total water (bridges + free water) is
@@ -131,7 +138,7 @@ struct WaterState
   /// Whether a new contact of radii sum rsum forms a bridge now.
   bool may_form(double rsum) const
   {
-    return share > 0.0 && (rule == WaterRule::redistribute || free >= share * rsum);
+    return share > 0.0 && (rule != WaterRule::free_water || free >= share * rsum);
   }
 };
 

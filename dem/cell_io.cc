@@ -271,7 +271,7 @@ void PeriodicCell::deserialize(const std::string &text, const std::string &filen
   c.water.content  = rd.num_in("water content", 0.0, 1.0, "0 to 1");
   c.water.formed   = rd.integer("bridges formed", 0, std::numeric_limits<long>::max());
   c.water.ruptured = rd.integer("bridges ruptured", 0, std::numeric_limits<long>::max());
-  c.water.rule     = ver >= 2 ? static_cast<WaterRule>(rd.integer("water rule", 0, 1)) : WaterRule::free_water;
+  c.water.rule     = ver >= 2 ? static_cast<WaterRule>(rd.integer("water rule", 0, 2)) : WaterRule::free_water;
   if (c.water.free < 0.0 && c.water.rule == WaterRule::free_water)
     rd.fail("free water = " + std::to_string(c.water.free) +
             " m^3 is not allowed under the free-water rule: it must be >= 0");

@@ -3,7 +3,7 @@
 // (simple shear at constant normal stress). Writes OUT/runs.json; plot_table1.py fits, draws and
 // reports. Run through `benchmarks/run.sh seed_table1 [--quick]`.
 //
-// Usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water]
+// Usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water|fixed-share]
 //                           [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]
 //                           [--wetting contacts|rupture-distance]
 //
@@ -19,7 +19,8 @@
 // spring k_t = 2/7 k_n (see README.md for these choices and for why not eq. 2's viscous law),
 // water gamma = 0.073 N/m, theta = 0. Water: the paper's global management at all times
 // (dem::WaterRule::redistribute); --water-rule free-water gives later bridges only the water
-// of broken ones.
+// of broken ones; --water-rule fixed-share gives every later bridge the wetting's share without
+// holding the total (an exploration of z).
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -222,7 +223,7 @@ int main(int argc, char **argv)
 {
   if (argc < 2)
     {
-      std::cerr << "usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water]"
+      std::cerr << "usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water|fixed-share]"
                    " [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]"
                    " [--wetting contacts|rupture-distance]\n";
       return 2;
@@ -244,12 +245,15 @@ int main(int argc, char **argv)
       else if (!std::strcmp(argv[k], "--water-rule") && k + 1 < argc)
         {
           const std::string rule = argv[++k];
-          if (rule != "free-water" && rule != "redistribute")
+          if (rule != "free-water" && rule != "redistribute" && rule != "fixed-share")
             {
-              std::cerr << "bench_seed_table1: --water-rule '" << rule << "' is not allowed: free-water or redistribute\n";
+              std::cerr << "bench_seed_table1: --water-rule '" << rule
+                        << "' is not allowed: free-water, redistribute or fixed-share\n";
               return 2;
             }
-          water_rule = rule == "redistribute" ? WaterRule::redistribute : WaterRule::free_water;
+          water_rule = rule == "redistribute" ? WaterRule::redistribute
+                     : rule == "fixed-share"  ? WaterRule::fixed_share
+                                              : WaterRule::free_water;
         }
       else if (!std::strcmp(argv[k], "--wetting") && k + 1 < argc)
         {
@@ -439,7 +443,9 @@ int main(int argc, char **argv)
 
   io::Json all;
   all.set("mode", quick ? "quick" : "full");
-  all.set("water_rule", water_rule == WaterRule::redistribute ? "redistribute" : "free water");
+  all.set("water_rule", water_rule == WaterRule::redistribute ? "redistribute"
+                        : water_rule == WaterRule::fixed_share  ? "fixed share"
+                                                                : "free water");
   all.set("wetting", wetting == WettingReach::contacts ? "contacts" : "rupture distance");
   all.set("n_grains_box", static_cast<long>(base.n_grains));
   all.set("box_length_m", base.length);

@@ -44,19 +44,24 @@ void declare_dem_material(ParameterHandler &prm)
                     "Initial water content w = m_w / m_s [-] set after preparation (0 = dry, no "
                     "capillary code runs). Pendular regime: w <= 0.05; above it a warning is printed "
                     "(bridges merge into clusters the pairwise law does not describe).");
-  declare(prm, "water rule", "free water", Selection("free water|redistribute"),
+  declare(prm, "water rule", "free water", Selection("free water|redistribute|fixed share"),
                     "What a bridge formed after wetting receives (at wetting, both share the water "
                     "over the contacts in proportion to R_i + R_j). free water: the share from the "
                     "water of broken bridges, no bridge when that is short; redistribute: every new "
                     "contact forms a bridge, and the total water is shared again over all bridges "
-                    "at each neighbour-list rebuild (the seed paper's global management at all times).");
+                    "at each neighbour-list rebuild (the seed paper's global management at all times); "
+                    "fixed share: every new contact forms a bridge of the wetting's share, volumes "
+                    "never change, and the water in bridges is not held to the total (reported).");
   prm.leave_subsection();
 }
 
 dem::WaterRule parse_water_rule(ParameterHandler &prm)
 {
   prm.enter_subsection("Material");
-  const auto rule = prm.get("water rule") == "redistribute" ? dem::WaterRule::redistribute : dem::WaterRule::free_water;
+  const std::string name = prm.get("water rule");
+  const auto rule = name == "redistribute"  ? dem::WaterRule::redistribute
+                  : name == "fixed share"   ? dem::WaterRule::fixed_share
+                                            : dem::WaterRule::free_water;
   prm.leave_subsection();
   return rule;
 }

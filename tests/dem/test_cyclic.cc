@@ -111,3 +111,45 @@ TEST(WaterRules, RedistributionBridgesEveryContactAndConservesWater)
   std::printf("redistribution: %ld bridges (free-water rule: %ld), formed %ld, overdraft seen %d\n",
               long(rd.n_bridges()), long(fw.n_bridges()), long(rd.water.formed), int(overdraft_seen));
 }
+
+// The fixed-share rule on the same path: every contact carries a bridge, every bridge keeps the
+// volume q (R_i + R_j) of the wetting's share q bit for bit (no redistribution at rebuilds),
+// and the accounting identity bridges + free = V_w holds while the free water turns into the
+// overdraft of the bonds formed beyond those the wetting paid for.
+TEST(WaterRules, FixedShareKeepsTheWettingVolumesOnEveryNewContact)
+{
+  PeriodicCell fs = loaded_packing();
+  fs.water.rule = WaterRule::fixed_share;
+  fs.set_water_content(0.01);
+  const double total = fs.water.total, q = fs.water.share;
+  ASSERT_GT(q, 0.0);
+  fs.L.setZero();
+  fs.L(0, 1) = 0.05 / (4000 * fs.dt);
+  const std::int64_t rebuilds_before = fs.n_rebuilds();
+  for (int chunk = 0; chunk < 40; ++chunk)
+    {
+      fs.run(100);
+      EXPECT_EQ(fs.water.share, q);
+      EXPECT_LT(std::abs(fs.water_in_bridges() + fs.water.free - total), 1e-12 * total);
+      for (std::size_t p = 0; p < fs.pairs().size(); ++p)
+        {
+          const Pair &P = fs.pairs()[p];
+          if (P.state & Pair::in_contact)
+            {
+              ASSERT_TRUE(P.state & Pair::has_bridge) << "a contact without a bridge under fixed share";
+            }
+          if (P.state & Pair::has_bridge)
+            {
+              ASSERT_EQ(fs.bridges()[p].volume, q * (fs.grains.r[P.i] + fs.grains.r[P.j]));
+            }
+        }
+    }
+  EXPECT_GT(fs.n_rebuilds(), rebuilds_before); // the volumes survived rebuilds
+  EXPECT_GT(fs.water.formed, fs.water.ruptured); // more bonds than at wetting ...
+  EXPECT_LT(fs.water.free, 0.0);                 // ... and their water is an overdraft
+  const std::string text = fs.serialize();
+  PeriodicCell back;
+  back.deserialize(text, "fixed-share state");
+  EXPECT_EQ(back.serialize(), text);
+  EXPECT_EQ(back.water.rule, WaterRule::fixed_share);
+}

@@ -2,6 +2,7 @@
 # The one entry point for every benchmark:  benchmarks/run.sh NAME [args]
 #   dem_throughput   particle-steps/s of the periodic cell, dry and wet, 1000 and 8000 grains
 #   viscous_limit    the stability of eq. 2's viscous friction against the time step (the limit's figures)
+#   relaxation       ways of relaxing one biaxial_512 cell after an increment: DEM steps against the curve
 #   fem_scaling      assembly and solve time per Newton iteration, 1e4 and 1e5 dofs, 1 and 2 ranks
 #   seed_table1      the seed paper's 15-run shear-box campaign (+ periodic cell); --quick: small
 #   speed_vs_error   every fidelity knob of the cell test against its error, Pareto charts, report
@@ -13,13 +14,14 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 name="${1:-}"
-[ -n "$name" ] || { sed -n '2,12p' "$0"; exit 2; }
+[ -n "$name" ] || { sed -n '2,13p' "$0"; exit 2; }
 shift
 scripts/setup.sh >/dev/null
 mkdir -p benchmarks/results
 case "$name" in
   dem_throughput) build/bin/bench_dem_throughput benchmarks/results/dem_throughput.json "$@" ;;
   viscous_limit) build/bin/bench_viscous_limit benchmarks/results/viscous_limit.json ;;
+  relaxation) build/bin/bench_relaxation benchmarks/results/relaxation.json ;;
   seed_table1) q=""; for a in "$@"; do [ "$a" = --quick ] && q=_quick; done; build/bin/bench_seed_table1 results/seed_table1$q "$@" && /usr/bin/python3 benchmarks/seed_table1/plot_table1.py results/seed_table1$q benchmarks/results seed_table1$q ;;
   speed_vs_error) build/bin/bench_speed_vs_error benchmarks/results/speed_vs_error.json "$@" &&
     /usr/bin/python3 benchmarks/speed_vs_error/report.py benchmarks/results/speed_vs_error.json benchmarks/results ;;
@@ -46,5 +48,5 @@ case "$name" in
     /usr/bin/python3 benchmarks/speed_vs_error/multiscale.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
   speed_vs_error_skipping)
     /usr/bin/python3 benchmarks/speed_vs_error/skipping.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
-  *) echo "unknown benchmark '$name'"; sed -n '2,11p' "$0"; exit 2 ;;
+  *) echo "unknown benchmark '$name'"; sed -n '2,13p' "$0"; exit 2 ;;
 esac

@@ -258,6 +258,12 @@ Vec3 PeriodicCell::shift_vector(const Pair &p) const
   return h.col(0) * n[0] + h.col(1) * n[1] + h.col(2) * n[2];
 }
 
+void PeriodicCell::refresh_pair_damping()
+{
+  for (auto &p : pairs_)
+    p.gamma_n = law::normal_damping(material.damping_ratio, grains.m[p.i], grains.m[p.j], material.normal_stiffness);
+}
+
 void PeriodicCell::initialize()
 {
   if (grains.size() < 2)
@@ -268,9 +274,7 @@ void PeriodicCell::initialize()
   if (dt <= 0.0)
     set_time_step_factor(0.1);
   update_range();
-  for (auto &p : pairs_)
-    p.gamma_n = law::normal_damping(material.damping_ratio, grains.m[p.i], grains.m[p.j],
-                                    material.normal_stiffness);
+  refresh_pair_damping();
   rebuild_neighbours();
 }
 

@@ -228,6 +228,9 @@ public:
   /// leapfrog on the stiffest pair is stable up to 2 sqrt(m_eff/k) but accuracy of dissipation
   /// and of the tangential springs degrades well before.
   void set_time_step_factor(double factor, bool force = false);
+  /// Recomputes every pair's normal dashpot gamma_n = 2 zeta sqrt(m_eff k_n) from the grains'
+  /// current masses (after the masses were changed, e.g. by mass scaling).
+  void refresh_pair_damping();
 
   /// Prepares pair parameters and the neighbour list. Call after changing grains or material.
   void initialize();

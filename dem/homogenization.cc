@@ -115,13 +115,62 @@ double fabric_anisotropy(const PeriodicCell &cell)
   return std::sqrt(1.5 * a.squaredNorm());
 }
 
+namespace
+{
+/// HomogenizationSettings::mass_scaling for the lifetime of the object: every grain gets the
+/// mass of the heaviest; the destructor restores masses, inertias, density, time step and
+/// dashpots exactly (the stored values, and gamma_n by the formula that made them).
+class MassScaling
+{
+public:
+  MassScaling(PeriodicCell &cell, bool on) : cell_(cell), on_(on)
+  {
+    if (!on_)
+      return;
+    Grains &g = cell.grains;
+    m_ = g.m, inv_m_ = g.inv_m, inv_i_ = g.inv_inertia;
+    dt_ = cell.dt, density_ = cell.material.density;
+    const double m_max = *std::max_element(g.m.begin(), g.m.end()), m_min = g.min_mass();
+    double       total = 0.0;
+    for (std::size_t i = 0; i < g.size(); ++i)
+      {
+        total += g.m[i];
+        g.m[i] = m_max, g.inv_m[i] = 1.0 / m_max, g.inv_inertia[i] = 1.0 / (0.4 * m_max * g.r[i] * g.r[i]);
+      }
+    cell.material.density *= m_max * g.size() / total;
+    cell.refresh_pair_damping();
+    cell.dt = dt_ * std::sqrt(m_max / m_min);
+  }
+  ~MassScaling()
+  {
+    if (!on_)
+      return;
+    cell_.grains.m = m_, cell_.grains.inv_m = inv_m_, cell_.grains.inv_inertia = inv_i_;
+    cell_.material.density = density_;
+    cell_.dt = dt_;
+    cell_.refresh_pair_damping();
+  }
+  /// Time step during the scope over the true one [-].
+  double dt_ratio() const { return on_ ? cell_.dt / dt_ : 1.0; }
+  MassScaling(const MassScaling &) = delete;
+  MassScaling &operator=(const MassScaling &) = delete;
+
+private:
+  PeriodicCell       &cell_;
+  bool                on_;
+  std::vector<double> m_, inv_m_, inv_i_;
+  double              dt_ = 0.0, density_ = 0.0;
+};
+} // namespace
+
 HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const HomogenizationSettings &s)
 {
   HomogenizedResponse r;
+  const MassScaling scaling(cell, s.mass_scaling);
   const double p      = std::max(std::abs(mean_pressure(cell.stress())), 1.0);
   const double d_mean = mean_diameter(cell.grains);
   const double rate   = s.inertial_number * std::sqrt(p / cell.material.density) / d_mean;
-  const double per_step = std::min(rate * cell.dt, s.max_strain_per_step);
+  const double per_step = std::min(rate * cell.dt, s.max_strain_per_step * scaling.dt_ratio());
   const double big    = H.cwiseAbs().maxCoeff();
   if (!(big <= s.max_increment_strain))
     throw RunError("increment too large for a quasi-static cell run: its largest component is " +

@@ -44,6 +44,18 @@ struct HomogenizationSettings
   /// The same damping during the increment itself [-]; 0 (the default) keeps loading free of
   /// it. Not a material law: a robustness knob, for measuring what it costs in accuracy.
   double increment_local_damping = 0.0;
+  /// Mass scaling during the update (default off): every grain is given the mass of the
+  /// heaviest, m_max (rotational inertia 2/5 m_max r^2, every pair's dashpot recomputed for the
+  /// restitution coefficient), so that the time step, set by the lightest grain, grows by
+  /// sqrt(m_max / m_min); 'max_strain_per_step' grows with it, and the inertial number is taken
+  /// with the scaled mean density. The equilibrium a relaxation reaches does not depend on the
+  /// masses, only the path to it, so in the quasi-static regime the answer changes within the
+  /// cell's own chaos while fewer steps reach it. The true masses, time step and dashpots are
+  /// restored bit for bit after the update. Not for dynamics. Measured on a biaxial_512 cell
+  /// (benchmarks/run.sh relaxation): 0.77x the DEM steps with the deviator 1.9 % RMS off the
+  /// unscaled path's, against 1.7 % for a 1e-9 change of the time step; on the whole case it
+  /// did not pay (examples/bvp/biaxial_512.prm, (j)).
+  bool mass_scaling = false;
   /// Below this many contacts per grain the network is considered lost and the fallback
   /// tangent is used [-].
   double min_coordination = 1.0;

@@ -77,6 +77,12 @@ void declare_dem_cells(ParameterHandler &prm)
           "Cundall damping alpha during the increment itself [-]. 0 (default): loading runs "
           "undamped. Not a material law (it is not a smooth function of the velocities, so it "
           "makes the cell's answer rough at small strains); a robustness knob to measure.");
+  declare(prm, "mass scaling", "false", dealii::Patterns::Bool(),
+          "During each update give every grain the mass of the heaviest (restored exactly "
+          "afterwards): the time step, set by the lightest grain, grows by sqrt(m_max / m_min), "
+          "and 'maximum strain per step' with it; the inertial number is taken with the scaled "
+          "mean density. Quasi-static answers only (the equilibrium does not depend on the "
+          "masses); measured by 'benchmarks/run.sh relaxation'.");
   declare(prm, "tangent", "scaled-network", Selection("network|scaled-network|secant|perturbation"),
           "network: contact-network stiffness (springs, bridges' df/dgap, sliding contacts "
           "without tangential stiffness), the affine unrelaxed response; scaled-network: the "
@@ -173,6 +179,7 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   h.relax.max_steps        = prm.get_integer("maximum relax steps");
   h.relax_local_damping    = prm.get_double("relax local damping");
   h.increment_local_damping = prm.get_double("increment local damping");
+  h.mass_scaling           = prm.get_bool("mass scaling");
   h.min_coordination       = prm.get_double("minimum coordination");
   h.fallback_modulus       = prm.get_double("fallback modulus");
   settings->reuse_unchanged_increment = prm.get_bool("reuse unchanged increment");

@@ -9,12 +9,13 @@
 #   speed_vs_error_multiscale   the knobs of the coupled wet biaxial (main job) against a reference
 #   speed_vs_error_skipping     step skipping on a DEM footing: thresholds against wall time
 #   biaxial_512      the multiscale comparison case (512 DEM cells, 100 load steps) on 2 ranks
+#   biaxial_512_mass_scaling   the same case with mass scaling and relaxation windows of 50 (faster)
 #   biaxial_512_ranks   its first load steps on 1 and on 2 ranks: parallel efficiency, time shares
 # Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 name="${1:-}"
-[ -n "$name" ] || { sed -n '2,13p' "$0"; exit 2; }
+[ -n "$name" ] || { sed -n '2,14p' "$0"; exit 2; }
 shift
 scripts/setup.sh >/dev/null
 mkdir -p benchmarks/results
@@ -26,27 +27,27 @@ case "$name" in
   speed_vs_error) build/bin/bench_speed_vs_error benchmarks/results/speed_vs_error.json "$@" &&
     /usr/bin/python3 benchmarks/speed_vs_error/report.py benchmarks/results/speed_vs_error.json benchmarks/results ;;
   fem_scaling) mpiexec --allow-run-as-root --oversubscribe -np 2 build/bin/bench_fem_scaling "$@" ;;
-  biaxial_512)
+  biaxial_512|biaxial_512_mass_scaling)
     # one real run on 2 ranks; every figure of the JSON comes from its summary.json and history.csv
     # BIAXIAL_512_WALL_LIMIT=S: stop cleanly after the first load step ending after S seconds
     # (the JSON then says completed = false and how far it got)
-    mkdir -p results; out=results/bvp/biaxial_512; prm=examples/bvp/biaxial_512.prm; t0=$(date +%s.%N)
+    mkdir -p results; out=results/bvp/$name; prm=examples/bvp/$name.prm; t0=$(date +%s.%N)
     if [ -n "${BIAXIAL_512_WALL_LIMIT:-}" ]; then
-      { cat "$prm"; echo "set maximum wall time = $BIAXIAL_512_WALL_LIMIT"; } > results/biaxial_512_limited.prm
-      prm=results/biaxial_512_limited.prm
+      { cat "$prm"; echo "set maximum wall time = $BIAXIAL_512_WALL_LIMIT"; } > results/${name}_limited.prm
+      prm=results/${name}_limited.prm
     fi
     mpiexec --allow-run-as-root --oversubscribe -np 2 "${BUILD_DIR:-build}/bin/meniscus" bvp "$prm" "$@" \
-      > results/biaxial_512.log 2>&1 || { tail -30 results/biaxial_512.log; exit 1; }
+      > results/$name.log 2>&1 || { tail -30 results/$name.log; exit 1; }
     wall=$(python3 -c "import time,sys; print(time.time() - float(sys.argv[1]))" "$t0")
     # the errors are stated against benchmarks/results/biaxial_512_reference.json (a run of the
     # case's strict settings, see the head of examples/bvp/biaxial_512.prm) when it is there
     ref=benchmarks/results/biaxial_512_reference.json; [ -f "$ref" ] || ref=""
-    /usr/bin/python3 benchmarks/biaxial_512/make_json.py "$out" "$wall" benchmarks/results/biaxial_512.json "$prm" $ref ;;
+    /usr/bin/python3 benchmarks/biaxial_512/make_json.py "$out" "$wall" benchmarks/results/$name.json "$prm" $ref ;;
   biaxial_512_ranks)
     /usr/bin/python3 benchmarks/biaxial_512/ranks.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results/biaxial_512_ranks.json "$@" ;;
   speed_vs_error_multiscale)
     /usr/bin/python3 benchmarks/speed_vs_error/multiscale.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
   speed_vs_error_skipping)
     /usr/bin/python3 benchmarks/speed_vs_error/skipping.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
-  *) echo "unknown benchmark '$name'"; sed -n '2,13p' "$0"; exit 2 ;;
+  *) echo "unknown benchmark '$name'"; sed -n '2,14p' "$0"; exit 2 ;;
 esac

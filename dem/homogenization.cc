@@ -119,7 +119,9 @@ namespace
 {
 /// HomogenizationSettings::mass_scaling for the lifetime of the object: every grain gets the
 /// mass of the heaviest; the destructor restores masses, inertias, density, time step and
-/// dashpots exactly (the stored values, and gamma_n by the formula that made them).
+/// dashpots exactly (the stored values, and gamma_n by the formula that made them). A cell
+/// replicated during the update (PeriodicCell::max_grains) has appended copies of its grains,
+/// so grain i takes the stored values of grain i mod n.
 class MassScaling
 {
 public:
@@ -145,7 +147,10 @@ public:
   {
     if (!on_)
       return;
-    cell_.grains.m = m_, cell_.grains.inv_m = inv_m_, cell_.grains.inv_inertia = inv_i_;
+    Grains &g = cell_.grains;
+    const std::size_t n = m_.size();
+    for (std::size_t i = 0; i < g.size(); ++i)
+      g.m[i] = m_[i % n], g.inv_m[i] = inv_m_[i % n], g.inv_inertia[i] = inv_i_[i % n];
     cell_.material.density = density_;
     cell_.dt = dt_;
     cell_.refresh_pair_damping();

@@ -53,8 +53,9 @@ struct HomogenizationSettings
   /// cell's own chaos while fewer steps reach it. The true masses, time step and dashpots are
   /// restored bit for bit after the update. Not for dynamics. Measured on a biaxial_512 cell
   /// (benchmarks/run.sh relaxation): 0.77x the DEM steps with the deviator 1.9 % RMS off the
-  /// unscaled path's, against 1.7 % for a 1e-9 change of the time step; on the whole case it
-  /// did not pay (examples/bvp/biaxial_512.prm, (j)).
+  /// unscaled path's, against 1.7 % for a 1e-9 change of the time step. On the whole case it
+  /// kept the pace alone and ran 1.42x faster with relaxation windows of 50 (peak deviator
+  /// -1.55 %): examples/bvp/biaxial_512.prm, (j) and (k).
   bool mass_scaling = false;
   /// Below this many contacts per grain the network is considered lost and the fallback
   /// tangent is used [-].

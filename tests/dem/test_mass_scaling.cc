@@ -49,6 +49,34 @@ TEST(MassScaling, RestoresMassesTimeStepAndDashpotsExactly)
                                              c.material.normal_stiffness));
 }
 
+// A cell flattened below its cut-off during the scaled update doubles itself (appending copies
+// of its grains): the copies get their originals' true masses back.
+TEST(MassScaling, RestoresTheMassesOfACellReplicatedDuringTheUpdate)
+{
+  const PeriodicCell base = loaded_packing();
+  const std::size_t  n    = base.grains.size();
+  PeriodicCell       c    = base;
+  c.compute_stiffness     = false;
+  HomogenizationSettings s;
+  s.inertial_number     = 1.0; // fast: this tests the mechanism, not quasi-static answers
+  s.max_strain_per_step = 1e-3;
+  s.relax.max_steps     = 0;
+  s.max_grains          = 64 * n;
+  s.mass_scaling        = true;
+  apply_increment(c, Vec3(0.75, 0.75, -1.5).asDiagonal(), s); // isochoric, heights 4.5-fold down
+  ASSERT_GT(c.grains.size(), n);
+  ASSERT_EQ(c.grains.m.size(), c.grains.size());
+  for (std::size_t i = 0; i < c.grains.size(); ++i)
+    {
+      ASSERT_EQ(c.grains.m[i], base.grains.m[i % n]);
+      ASSERT_EQ(c.grains.inv_m[i], base.grains.inv_m[i % n]);
+      ASSERT_EQ(c.grains.inv_inertia[i], base.grains.inv_inertia[i % n]);
+    }
+  for (const Pair &P : c.pairs())
+    ASSERT_EQ(P.gamma_n, law::normal_damping(c.material.damping_ratio, c.grains.m[P.i], c.grains.m[P.j],
+                                             c.material.normal_stiffness));
+}
+
 TEST(MassScaling, ReachesTheSameEquilibriumInFewerSteps)
 {
   PeriodicCell a = loaded_packing();

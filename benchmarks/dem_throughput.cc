@@ -35,18 +35,14 @@ PeriodicCell prepared(std::size_t n)
   PeriodicCell c;
   c.material.normal_stiffness = 1e4;
   c.material.damping_ratio    = law::damping_ratio_from_restitution(0.5);
-  Program prog;
-  prog.progress = false;
-  Stage s;
-  s.kind = StageKind::prepare;
-  s.prepare.n_grains        = n;
-  s.prepare.seed            = 2026;
-  s.prepare.target_pressure = 1e3;
-  s.prepare.friction        = 0.0;
-  s.local_damping           = 0.7;
-  s.relax.ufr_tolerance     = 0.05;
-  prog.stages.push_back(s);
-  ProgramRunner(c, prog).run();
+  PrepareSpec spec;
+  spec.n_grains        = n;
+  spec.seed            = 2026;
+  spec.target_pressure = 1e3;
+  spec.friction        = 0.0;
+  RelaxCriterion relax;
+  relax.ufr_tolerance = 0.05;
+  run_preparation(c, spec, 0.7, relax);
   c.material.friction = 0.4;
   c.local_damping     = 0.0; // the preparation's numerical damping is not part of the scene
   c.L.setZero();

@@ -29,17 +29,13 @@ int main(int argc, char **argv)
   for (std::size_t n : {150, 400})
     {
       PeriodicCell c;
-      Program      prog;
-      prog.progress = false;
-      Stage s;
-      s.kind                    = StageKind::prepare;
-      s.prepare.n_grains        = n;
-      s.prepare.seed            = 7;
-      s.prepare.target_pressure = 1e3;
-      s.local_damping           = 0.7;
-      s.relax.ufr_tolerance     = 0.02;
-      prog.stages.push_back(s);
-      ProgramRunner(c, prog).run();
+      PrepareSpec  spec;
+      spec.n_grains        = n;
+      spec.seed            = 7;
+      spec.target_pressure = 1e3;
+      RelaxCriterion relax;
+      relax.ufr_tolerance = 0.02;
+      run_preparation(c, spec, 0.7, relax);
       c.L.setZero();
       c.local_damping                 = 0.0;
       c.material.friction             = 0.4;

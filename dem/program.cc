@@ -32,6 +32,19 @@ std::vector<std::string> history_columns()
           "sliding_fraction [-]"};
 }
 
+void run_preparation(PeriodicCell &cell, const PrepareSpec &spec, double local_damping, const RelaxCriterion &relax)
+{
+  Program prog;
+  prog.progress = false;
+  Stage s;
+  s.kind          = StageKind::prepare;
+  s.prepare       = spec;
+  s.local_damping = local_damping;
+  s.relax         = relax;
+  prog.stages.push_back(s);
+  ProgramRunner(cell, prog).run();
+}
+
 bool network_spans_cell(const PeriodicCell &cell)
 {
   // Breadth-first search over the graph of interacting pairs, giving every grain the lattice

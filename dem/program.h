@@ -125,6 +125,12 @@ private:
   double         energy_0_ = 0.0, work_ = 0.0;
 };
 
+/// Prepares `cell` (its material as set) by a program of one preparation stage: `spec`, Cundall
+/// damping `local_damping` during it, equilibrium criterion `relax`; no progress output, no
+/// files. The set-up of every benchmark and test that only needs a packing.
+void run_preparation(PeriodicCell &cell, const PrepareSpec &spec, double local_damping,
+                     const RelaxCriterion &relax = RelaxCriterion{});
+
 /// True when the contacts and bridges form a cluster that wraps around the periodic cell (a
 /// closed loop of pairs whose image shifts add up to a non-zero lattice vector): a network that
 /// can carry a macroscopic stress. A gas, or a cell pulled apart into separate clumps held by

@@ -49,17 +49,13 @@ inline const PeriodicCell &loaded_packing()
 {
   static PeriodicCell cell = [] {
     PeriodicCell c;
-    Program      prog;
-    prog.progress = false;
-    Stage s;
-    s.kind = StageKind::prepare;
-    s.prepare.n_grains = 150;
-    s.prepare.seed     = 7;
-    s.prepare.target_pressure = 1000.0;
-    s.local_damping = 0.7;
-    s.relax.ufr_tolerance = 0.02;
-    prog.stages.push_back(s);
-    ProgramRunner(c, prog).run();
+    PrepareSpec  spec;
+    spec.n_grains        = 150;
+    spec.seed            = 7;
+    spec.target_pressure = 1000.0;
+    RelaxCriterion relax;
+    relax.ufr_tolerance = 0.02;
+    run_preparation(c, spec, 0.7, relax);
     c.L.setZero();
     c.run(1);
     return c;

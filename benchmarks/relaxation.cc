@@ -22,6 +22,9 @@
 //                      longer; window 100 (the equilibrium does not depend on the masses, the
 //                      path to it does)
 //   mass_scaling_w50   the same with a window of 50 steps
+//   check_25, check_10 the default's criterion (the change over a whole window of 100 steps)
+//                      tested every 25 or 10 steps instead of once per window
+//                      (dem::RelaxCriterion::check_interval); the same with mass scaling
 //   default_dt_1e-9    the default with the time step 1e-9 longer: the spread that any change
 //                      of round-off brings to this chaotic system (the floor of the comparison)
 // Reported per method: DEM steps over the path (relative to the default), and the deviator
@@ -76,6 +79,7 @@ struct Method
   bool        fire      = false;
   bool        mass      = false;
   double      dt_factor = 1.0; ///< time step multiplier (round-off probe)
+  int         check     = 0;   ///< RelaxCriterion::check_interval (0: once per window)
 };
 
 /// One FIRE step (see the file comment) before a plain DEM step.
@@ -115,25 +119,28 @@ struct Fire
   }
 };
 
-/// FIRE's relaxation at fixed cell until the criterion holds (at most 1000 steps).
-std::int64_t fire_relax(PeriodicCell &c, int window)
+/// The criterion of biaxial_512's cells: ufr <= 0.05, stress steady to 2 % of p over a window.
+RelaxCriterion criterion(const Method &m, std::int64_t max_steps)
 {
-  c.local_damping     = 0.0;
-  Mat3         before = c.stress();
-  std::int64_t steps  = 0;
+  RelaxCriterion rc{0.05, 0.02, 1.0, m.window, max_steps};
+  rc.check_interval = m.check;
+  return rc;
+}
+
+/// FIRE's relaxation at fixed cell until the criterion holds (at most 1000 steps).
+std::int64_t fire_relax(PeriodicCell &c, const Method &m)
+{
+  c.local_damping = 0.0;
+  RelaxMonitor monitor(criterion(m, 1000), c.stress());
   Fire         fire;
-  while (steps < 1000)
+  bool         relaxed = false;
+  while (!relaxed && monitor.running())
     {
-      for (int k = 0; k < window; ++k)
+      for (std::int64_t k = 0; k < monitor.interval(); ++k)
         fire.step(c);
-      steps += window;
-      const Mat3   now    = c.stress();
-      const double change = (now - before).cwiseAbs().maxCoeff();
-      before              = now;
-      if (std::abs(c.unbalanced_force_ratio()) <= 0.05 && change <= 0.02 * std::abs(mean_pressure(now)))
-        break;
+      relaxed = monitor.sample(c.stress(), c.unbalanced_force_ratio());
     }
-  return steps;
+  return monitor.steps();
 }
 
 /// One update through dem::apply_increment (biaxial_512's cell settings, with the method's
@@ -145,12 +152,12 @@ std::int64_t update(PeriodicCell &c, const Mat3 &H, const Method &m)
   HomogenizationSettings hs;
   hs.inertial_number     = 1e-2;
   hs.max_strain_per_step = 1e-5 * m.dt_factor;
-  hs.relax               = RelaxCriterion{0.05, 0.02, 1.0, m.window, m.fire ? 0 : 1000};
+  hs.relax               = criterion(m, m.fire ? 0 : 1000);
   hs.relax_local_damping = m.damping;
   hs.mass_scaling        = m.mass;
   std::int64_t steps = apply_increment(c, H, hs).steps;
   if (m.fire)
-    steps += fire_relax(c, m.window);
+    steps += fire_relax(c, m);
   c.dt = dt0;
   return steps;
 }
@@ -179,6 +186,10 @@ int main(int argc, char **argv)
                                        {"fire", 0.0, 100, true},
                                        {"mass_scaling", 0.2, 100, false, true},
                                        {"mass_scaling_w50", 0.2, 50, false, true},
+                                       {"check_25", 0.2, 100, false, false, 1.0, 25},
+                                       {"check_10", 0.2, 100, false, false, 1.0, 10},
+                                       {"mass_scaling_check_25", 0.2, 100, false, true, 1.0, 25},
+                                       {"mass_scaling_w50_check_10", 0.2, 50, false, true, 1.0, 10},
                                        {"default_dt_1e-9", 0.2, 100, false, false, 1.0 + 1e-9}};
   // The default fixes the path: after each increment the next lateral strain is corrected by
   // the lateral stress error over a servo modulus of 5e7 Pa (first guess: a third of the axial
@@ -210,7 +221,7 @@ int main(int argc, char **argv)
   const double peak = *std::max_element(q[0].begin(), q[0].end());
   std::printf("default: peak q %.0f Pa at increment %ld of %d; q at the end %.0f Pa\n", peak,
               long(std::max_element(q[0].begin(), q[0].end()) - q[0].begin()) + 1, n_increments, q[0].back());
-  std::printf("%-18s %10s %14s %16s %16s\n", "method", "DEM steps", "vs default", "max |dq|/peak", "rms dq/peak");
+  std::printf("%-26s %10s %14s %16s %16s\n", "method", "DEM steps", "vs default", "max |dq|/peak", "rms dq/peak");
   std::vector<io::Json> rows;
   for (std::size_t m = 0; m < methods.size(); ++m)
     {
@@ -222,7 +233,7 @@ int main(int argc, char **argv)
           sum2 += d * d;
         }
       const double rms = std::sqrt(sum2 / n_increments), ratio = double(steps[m]) / steps[0];
-      std::printf("%-18s %10ld %14.3f %16.4f %16.4f\n", methods[m].name.c_str(), long(steps[m]), ratio, worst, rms);
+      std::printf("%-26s %10ld %14.3f %16.4f %16.4f\n", methods[m].name.c_str(), long(steps[m]), ratio, worst, rms);
       io::Json j;
       j.set("method", methods[m].name);
       j.set("dem_steps", static_cast<long>(steps[m]));

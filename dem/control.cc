@@ -48,4 +48,33 @@ double inertial_number(const PeriodicCell &cell, double mean_diameter)
   const double p    = std::max(std::abs(mean_pressure(cell.stress())), 1e-12);
   return rate * mean_diameter * std::sqrt(cell.material.density / p);
 }
+
+void check_relax_criterion(const RelaxCriterion &c)
+{
+  if (!(c.window >= 1) || c.check_interval < 0 || (c.check_interval > 0 && c.window % c.check_interval != 0))
+    throw InputError("relax check interval = " + std::to_string(c.check_interval) + " with relax window = " +
+                     std::to_string(c.window) + " is not allowed: the window must be a positive number of "
+                     "steps and the check interval 0 (once per window) or a divisor of the window");
+}
+
+RelaxMonitor::RelaxMonitor(const RelaxCriterion &criterion, const Mat3 &stress_at_start)
+  : criterion_(criterion), interval_(criterion.check_interval > 0 ? criterion.check_interval : criterion.window)
+{
+  check_relax_criterion(criterion);
+  ring_.assign(static_cast<std::size_t>(criterion.window / interval_), stress_at_start);
+}
+
+bool RelaxMonitor::sample(const Mat3 &stress, double unbalanced_force_ratio)
+{
+  steps_ += interval_;
+  // ring_[next_] is the sample one window before this one (the start until a window has passed)
+  const Mat3 before = ring_[next_];
+  ring_[next_]      = stress;
+  next_             = (next_ + 1) % ring_.size();
+  if (steps_ < criterion_.window)
+    return false;
+  const double scale  = std::max(std::abs(mean_pressure(stress)), criterion_.p_floor);
+  const double change = (stress - before).cwiseAbs().maxCoeff();
+  return std::abs(unbalanced_force_ratio) <= criterion_.ufr_tolerance && change <= criterion_.stress_tolerance * scale;
+}
 } // namespace meniscus::dem

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <vector>
 
 #include "dem/cell.h"
 
@@ -43,7 +44,10 @@ void apply_control(PeriodicCell &cell, const Control &control);
 /// Equilibrium criterion of relaxation stages, both in absolute values:
 ///   unbalanced force ratio <= ufr_tolerance, and
 ///   max_ab |sigma_ab(t) - sigma_ab(t - window)| <= stress_tolerance * max(|p|, p_floor),
-/// with the stress sampled every `window` steps.
+/// tested every `check_interval` steps (0: every `window` steps), the first time one window
+/// after the start. A check interval shorter than the window keeps the criterion (the change
+/// over a whole window) and only tests it more often: a relaxation that meets it after 1.25
+/// windows stops there instead of at 2.
 struct RelaxCriterion
 {
   double       ufr_tolerance    = 1e-2;
@@ -51,6 +55,35 @@ struct RelaxCriterion
   double       p_floor          = 1.0;     ///< [Pa]
   std::int64_t window           = 200;     ///< [steps]
   std::int64_t max_steps        = 2000000;
+  std::int64_t check_interval   = 0;       ///< [steps], a divisor of window; 0: the window
+};
+
+/// Throws InputError unless window >= 1 and check_interval is 0 or a divisor of it.
+void check_relax_criterion(const RelaxCriterion &criterion);
+
+/// Applies a RelaxCriterion along one relaxation: run interval() steps, then sample(); stop when
+/// sample() returns true or steps() reaches the criterion's max_steps. Keeps the stresses of the
+/// last window (window / interval + 1 samples, the start included).
+class RelaxMonitor
+{
+public:
+  /// Throws InputError (check_relax_criterion) on a bad criterion.
+  RelaxMonitor(const RelaxCriterion &criterion, const Mat3 &stress_at_start);
+  /// DEM steps to run before the next sample() [steps].
+  std::int64_t interval() const { return interval_; }
+  /// DEM steps sampled so far [steps].
+  std::int64_t steps() const { return steps_; }
+  /// True while the relaxation may go on (steps() below max_steps).
+  bool running() const { return steps_ < criterion_.max_steps; }
+  /// Records the stress and unbalanced force ratio after interval() more steps; true when the
+  /// criterion holds (never before one whole window).
+  bool sample(const Mat3 &stress, double unbalanced_force_ratio);
+
+private:
+  RelaxCriterion    criterion_;
+  std::int64_t      interval_ = 0, steps_ = 0;
+  std::vector<Mat3> ring_; ///< the stresses of the last window, oldest at next_
+  std::size_t       next_ = 0;
 };
 
 /// Mean pressure, compression positive [Pa]: p = -tr(sigma)/3.

@@ -192,23 +192,14 @@ HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const Hom
   if (s.relax.max_steps > 0)
     {
       cell.local_damping = s.relax_local_damping;
-      Mat3 previous = cell.stress();
+      RelaxMonitor monitor(s.relax, cell.stress());
       r.relaxed = false;
-      for (std::int64_t done = 0; done < s.relax.max_steps; done += s.relax.window)
+      while (!r.relaxed && monitor.running())
         {
-          cell.run(s.relax.window);
-          r.relax_steps += s.relax.window;
-          const Mat3   now   = cell.stress();
-          const double scale = std::max(std::abs(mean_pressure(now)), s.relax.p_floor);
-          const double change = (now - previous).cwiseAbs().maxCoeff();
-          previous = now;
-          if (std::abs(cell.unbalanced_force_ratio()) <= s.relax.ufr_tolerance &&
-              change <= s.relax.stress_tolerance * scale)
-            {
-              r.relaxed = true;
-              break;
-            }
+          cell.run(monitor.interval());
+          r.relaxed = monitor.sample(cell.stress(), cell.unbalanced_force_ratio());
         }
+      r.relax_steps = monitor.steps();
       r.steps += r.relax_steps;
     }
   cell.local_damping = own_damping;

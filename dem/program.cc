@@ -233,16 +233,12 @@ void ProgramRunner::steps(const Control &c, std::int64_t n, StageReport &r)
 bool ProgramRunner::relax(const Stage &s, const Control &c, StageReport &r)
 {
   const RelaxCriterion &rc = s.relax;
-  Mat3 previous = cell_.stress();
-  for (std::int64_t done = 0; done < rc.max_steps; done += rc.window)
+  RelaxMonitor monitor(rc, cell_.stress());
+  while (monitor.running())
     {
-      steps(c, rc.window, r);
-      const Mat3   now    = cell_.stress();
-      const double scale  = std::max(std::abs(mean_pressure(now)), rc.p_floor);
-      const double change = (now - previous).cwiseAbs().maxCoeff();
-      previous = now;
-      bool ok = std::abs(cell_.unbalanced_force_ratio()) <= rc.ufr_tolerance &&
-                change <= rc.stress_tolerance * scale;
+      steps(c, monitor.interval(), r);
+      const Mat3 now = cell_.stress();
+      bool       ok  = monitor.sample(now, cell_.unbalanced_force_ratio());
       // Stress-driven components must also sit on their targets.
       for (int a = 0; a < 6 && ok; ++a)
         if (c.stress_driven[a])

@@ -91,6 +91,11 @@ KNOBS = {
     "reuse_unchanged_increment": [("false", {("DEM cells", "reuse unchanged increment"): "false"})],
     "skip_strain_tolerance": [(v, {("DEM cells", "skip strain tolerance"): v,
                                    ("DEM cells", "skip error tolerance"): "1e-2"}) for v in ("1e-3",)],
+    # every grain given the heaviest grain's mass during an update (the time step sqrt(m_max/m_min)
+    # longer; the equilibrium does not depend on the masses, the dynamic path to it does), and the
+    # relaxation checked over shorter windows: benchmarks/run.sh relaxation measures both on one cell
+    "mass_scaling": [("true", {("DEM cells", "mass scaling"): "true"})],
+    "relax_window": [(v, {("DEM cells", "relax window"): v}) for v in ("50",)],
     "particles_per_cell": [(v, {("DEM cells/Packing", "number of grains"): v}) for v in ("100", "400")],
     # k_n [N/m]; stiffness number kappa = k_n / (p <D>) = 2020 at the default's 1000 N/m (the
     # packings are prepared with it, so, as for the cell size, they differ from the default's)
@@ -115,7 +120,13 @@ KNOBS = {
     "combined_from_default": [
         ("relax_3e-3+newton_1e-2+extrapolate", {("DEM cells", "relax stress tolerance"): "3e-3",
                                                 ("Newton", "relative tolerance"): "1e-2",
-                                                ("Load stepping", "extrapolate"): "true"})],
+                                                ("Load stepping", "extrapolate"): "true"}),
+        ("mass_scaling+relax_window_50", {("DEM cells", "mass scaling"): "true",
+                                          ("DEM cells", "relax window"): "50"}),
+        ("mass_scaling+relax_3e-3+newton_1e-2+extrapolate", {("DEM cells", "mass scaling"): "true",
+                                                             ("DEM cells", "relax stress tolerance"): "3e-3",
+                                                             ("Newton", "relative tolerance"): "1e-2",
+                                                             ("Load stepping", "extrapolate"): "true"})],
     # at the DEM fidelity of the default until 92a4325, coarser than today's: the naive runs are
     # the cheaper for it, and the speed-up over them a lower bound
     "naive": [(v, {**UNTIL_92A4325,
@@ -139,6 +150,8 @@ AROUND_TRUTH = {
     "stagnation_tolerance": ["1e-2"],
     "tangent_answer_tolerance": ["1e-5"],
     "skip_strain_tolerance": ["1e-3"],
+    "mass_scaling": ["true"],
+    "relax_window": ["50"],
 }
 
 

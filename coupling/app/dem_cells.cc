@@ -52,7 +52,12 @@ void declare_dem_cells(ParameterHandler &prm)
           "Relaxation after each increment stops when the unbalanced force ratio is below this [-] ...");
   declare(prm, "relax stress tolerance", "0.01", Double(0.0),
           "... and the stress changes by less than this times max(|p|, 1 Pa) over a window [-].");
-  declare(prm, "relax window", "100", Integer(1), "DEM steps between two relaxation checks.");
+  declare(prm, "relax window", "100", Integer(1),
+          "DEM steps over which the relaxation's stress change is measured [steps].");
+  declare(prm, "relax check interval", "0", Integer(0),
+          "DEM steps between two tests of the relaxation criterion [steps]: 0 tests once per "
+          "'relax window'; a divisor of the window tests the change over the last whole window "
+          "that often (the same criterion, met sooner: 'benchmarks/run.sh relaxation').");
   declare(prm, "maximum relax steps", "2000", Integer(0),
           "Relaxation gives up after this many DEM steps (0: no relaxation).");
   declare(prm, "load balancing cost", "work", Selection("work|wall-time"),
@@ -176,6 +181,8 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   h.relax.ufr_tolerance    = prm.get_double("relax unbalanced force tolerance");
   h.relax.stress_tolerance = prm.get_double("relax stress tolerance");
   h.relax.window           = prm.get_integer("relax window");
+  h.relax.check_interval   = prm.get_integer("relax check interval");
+  dem::check_relax_criterion(h.relax);
   h.relax.max_steps        = prm.get_integer("maximum relax steps");
   h.relax_local_damping    = prm.get_double("relax local damping");
   h.increment_local_damping = prm.get_double("increment local damping");

@@ -132,7 +132,10 @@ void declare_relax_criterion(ParameterHandler &prm)
   declare(prm, "stress tolerance", "0.001", Double(0.0),
                     "Equilibrium: largest |stress change| over one window at most this times "
                     "max(|p|, 1 Pa) [-].");
-  declare(prm, "relax window", "200", Integer(1), "Steps between two equilibrium checks.");
+  declare(prm, "relax window", "200", Integer(1), "Steps over which the stress change is measured.");
+  declare(prm, "relax check interval", "0", Integer(0),
+          "Steps between two tests of the criterion: 0 once per window; a divisor of the window "
+          "tests the change over the last whole window that often.");
   declare(prm, "maximum relax steps", "2000000", Integer(1),
                     "Relaxation gives up (and the summary says converged = false) after this many steps.");
 }
@@ -143,7 +146,9 @@ dem::RelaxCriterion parse_relax_criterion(ParameterHandler &prm)
   c.ufr_tolerance    = prm.get_double("unbalanced force tolerance");
   c.stress_tolerance = prm.get_double("stress tolerance");
   c.window           = prm.get_integer("relax window");
+  c.check_interval   = prm.get_integer("relax check interval");
   c.max_steps        = prm.get_integer("maximum relax steps");
+  dem::check_relax_criterion(c);
   return c;
 }
 

@@ -8,3 +8,4 @@ meniscus_add_gtest(dem_shear_box LABELS regression SOURCES test_shear_box.cc LIB
 meniscus_add_gtest(dem_cyclic LABELS regression SOURCES test_cyclic.cc LIBS dem)
 meniscus_add_gtest(dem_replication LABELS unit SOURCES test_replication.cc LIBS dem)
 meniscus_add_gtest(dem_mass_scaling LABELS unit SOURCES test_mass_scaling.cc LIBS dem)
+meniscus_add_gtest(dem_relaxation LABELS unit SOURCES test_relaxation.cc LIBS dem)

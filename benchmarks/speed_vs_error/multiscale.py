@@ -96,6 +96,8 @@ KNOBS = {
     # relaxation checked over shorter windows: benchmarks/run.sh relaxation measures both on one cell
     "mass_scaling": [("true", {("DEM cells", "mass scaling"): "true"})],
     "relax_window": [(v, {("DEM cells", "relax window"): v}) for v in ("50",)],
+    # the same criterion (the change over a whole window) tested more often than once per window
+    "relax_check_interval": [(v, {("DEM cells", "relax check interval"): v}) for v in ("25",)],
     "particles_per_cell": [(v, {("DEM cells/Packing", "number of grains"): v}) for v in ("100", "400")],
     # k_n [N/m]; stiffness number kappa = k_n / (p <D>) = 2020 at the default's 1000 N/m (the
     # packings are prepared with it, so, as for the cell size, they differ from the default's)
@@ -123,6 +125,9 @@ KNOBS = {
                                                 ("Load stepping", "extrapolate"): "true"}),
         ("mass_scaling+relax_window_50", {("DEM cells", "mass scaling"): "true",
                                           ("DEM cells", "relax window"): "50"}),
+        ("mass_scaling+relax_window_50+check_10", {("DEM cells", "mass scaling"): "true",
+                                                   ("DEM cells", "relax window"): "50",
+                                                   ("DEM cells", "relax check interval"): "10"}),
         ("mass_scaling+relax_3e-3+newton_1e-2+extrapolate", {("DEM cells", "mass scaling"): "true",
                                                              ("DEM cells", "relax stress tolerance"): "3e-3",
                                                              ("Newton", "relative tolerance"): "1e-2",

@@ -62,8 +62,8 @@ struct RelaxCriterion
 void check_relax_criterion(const RelaxCriterion &criterion);
 
 /// Applies a RelaxCriterion along one relaxation: run interval() steps, then sample(); stop when
-/// sample() returns true or steps() reaches the criterion's max_steps. Keeps the stresses of the
-/// last window (window / interval + 1 samples, the start included).
+/// sample() returns true or steps() reaches the criterion's max_steps. Keeps the last
+/// window / interval samples (the start until one window has passed).
 class RelaxMonitor
 {
 public:

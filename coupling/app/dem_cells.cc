@@ -182,8 +182,8 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   h.relax.stress_tolerance = prm.get_double("relax stress tolerance");
   h.relax.window           = prm.get_integer("relax window");
   h.relax.check_interval   = prm.get_integer("relax check interval");
-  dem::check_relax_criterion(h.relax);
   h.relax.max_steps        = prm.get_integer("maximum relax steps");
+  dem::check_relax_criterion(h.relax);
   h.relax_local_damping    = prm.get_double("relax local damping");
   h.increment_local_damping = prm.get_double("increment local damping");
   h.mass_scaling           = prm.get_bool("mass scaling");

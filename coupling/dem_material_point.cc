@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "dem/packing.h"
+#include "fem/materials.h"
 
 namespace meniscus::coupling
 {
@@ -106,6 +107,29 @@ bool DemMaterialPoint::skip_gate_open(const dem::Mat3 &G) const
   return e <= s.skip_strain_tolerance && indicator_rate_ * e <= s.skip_error_tolerance;
 }
 
+double DemMaterialPoint::mobilisation(const dem::Mat3 &stress) const
+{
+  return fem::mohr_coulomb_mobilisation(to_symmetric_tensor(stress), settings_->surrogate_cohesion,
+                                        settings_->surrogate_friction_angle);
+}
+
+bool DemMaterialPoint::surrogate_gate_open(const dem::Mat3 &G) const
+{
+  const DemPointSettings &s = *settings_;
+  // Not before the first DEM answer: the prepared cell's tangent is the unrelaxed network
+  // stiffness, much stiffer than the response it would stand for (as for the strain gate,
+  // whose indicator is infinite until then).
+  if (!(s.surrogate_yield_ratio > 0.0) || cell_response_.fallback || !std::isfinite(indicator_))
+    return false;
+  // The DEM state itself first: a point whose cell has already mobilised its strength is not
+  // described by an elastic surrogate, whatever the step asks of it.
+  // The surrogate's elasticity is the cell's tangent, so its answer is held to the same error
+  // estimate as the strain gate's; what it lifts is the strain limit, far from failure.
+  return indicator_rate_ * largest_strain(G) <= s.skip_error_tolerance &&
+         mobilisation(cell_response_.stress) <= s.surrogate_yield_ratio &&
+         mobilisation(tangent_prediction(G)) <= s.surrogate_yield_ratio;
+}
+
 void DemMaterialPoint::set_trial_without_dem(const dem::HomogenizedResponse &response, double alpha,
                                              const dem::Mat3 &h, bool is_committed, bool approximate)
 {
@@ -178,7 +202,9 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       return answer();
     }
   const dem::Mat3 G = from_cell(h);
-  const bool gate_open = !water_changes && skip_gate_open(G);
+  const bool strain_gate    = !water_changes && skip_gate_open(G);
+  const bool surrogate_gate = !water_changes && !strain_gate && surrogate_gate_open(G);
+  const bool gate_open      = strain_gate || surrogate_gate;
   // Once a point has run the DEM in a step it keeps doing so in that step: a material that
   // switches between tangent and DEM answers from one iteration to the next stalls Newton.
   if (gate_open && skipped_in_a_row_ < settings_->max_skipped_steps && !ran_dem_this_step_)
@@ -191,6 +217,8 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       trial_skipped_ = true;
       trial_wall_    = 0.0;
       ++dem_update_stats().skipping_answers;
+      if (surrogate_gate)
+        ++dem_update_stats().surrogate_answers;
       return answer();
     }
   if (settings_->tangent_answer_tolerance > 0.0 && !exact_only_ && exact_is_current &&
@@ -445,26 +473,32 @@ std::vector<std::string> DemMaterialPoint::field_names() const
           "capillary_share_of_p [-]", "fabric_anisotropy [-]", "dem_steps [-]", "update_wall_time [s]",
           "fallback_tangent [-]", "dem_runs [-]", "reused_answers [-]", "tangent_answers [-]",
           "step_dem_wall_time [s]", "water_content [-]", "skipped_steps [-]", "tangent_error_indicator [-]",
-          "grains [-]"};
+          "grains [-]", "mobilised_strength [-]", "ran_dem [-]"};
 }
 
 std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, const dem::HomogenizedResponse &r,
-                                                double wall) const
+                                                double wall, bool ran_dem) const
 {
+  // -1: no surrogate, so no yield surface to measure against (as the indicator before a DEM answer).
+  double mobilised = settings_->surrogate_yield_ratio > 0.0 ? mobilisation(r.stress) : -1.0;
+  if (!std::isfinite(mobilised))
+    mobilised = 1e30; // beyond the apex: a finite flag VTU readers can colour
   const double n = static_cast<double>(c.grains.size());
   const double p = dem::mean_pressure(c.stress());
   return {c.solid_fraction(), 2.0 * c.n_contacts() / n, 2.0 * c.n_bridges() / n, double(c.n_bridges()),
           std::abs(p) > 0 ? dem::mean_pressure(c.stress_capillary()) / p : 0.0, dem::fabric_anisotropy(c),
           double(r.steps), wall, r.fallback ? 1.0 : 0.0, n_dem_runs_, n_reused_, n_tangent_answers_,
           committed_cost_, c.water.content, n_skipped_steps_,
-          std::isfinite(indicator_) ? indicator_ : -1.0, n};
+          std::isfinite(indicator_) ? indicator_ : -1.0, n, mobilised, ran_dem ? 1.0 : 0.0};
 }
 
 std::vector<double> DemMaterialPoint::field_values() const
 {
   // A skipped trial has no cell of its own: the committed cell describes its structure.
-  return trial_ok_ && !trial_is_committed_ && !trial_skipped_ ? fields_of(trial_, trial_response_, trial_wall_)
-                                           : fields_of(committed_, committed_response_, committed_wall_);
+  if (trial_ok_ && !trial_is_committed_ && !trial_skipped_)
+    return fields_of(trial_, trial_response_, trial_wall_, true);
+  // The committed answer is a DEM answer unless it closed a skipped step.
+  return fields_of(committed_, committed_response_, committed_wall_, skipped_in_a_row_ == 0);
 }
 
 std::unique_ptr<fem::MaterialPoint> DemMaterialPoint::clone() const

@@ -66,6 +66,24 @@ struct DemPointSettings
   double skip_strain_tolerance = 0.0;
   double skip_error_tolerance  = 0.01; ///< [-], see skip_strain_tolerance
   int    max_skipped_steps     = 4;    ///< consecutive skipped load steps before a DEM re-check
+  /// Cohesive-frictional surrogate (default 0: off), a second gate of step skipping that asks
+  /// how far the point is from failure instead of how small its step is. The surrogate is
+  /// linear elasticity about the last DEM state, sigma_d + C_d : sym(G) (the cell's own
+  /// tangent), valid inside the Mohr-Coulomb surface of cohesion `surrogate_cohesion` and
+  /// friction angle `surrogate_friction_angle`, which are calibrated from cell tests of the
+  /// same cells (e.g. a biaxial or triaxial test at a few confining stresses). A point answers
+  /// a whole load step from it when the mobilised strength f (fem::mohr_coulomb_mobilisation)
+  /// of both its last DEM stress and the surrogate's answer is at most this ratio [-] in
+  /// (0, 1), and the estimated error r e is at most `skip_error_tolerance` (the surrogate's
+  /// elasticity is the cell's tangent; what it lifts is the strain limit `skip_strain_tolerance`),
+  /// under the same rules as the strain gate: not before the point's first DEM answer,
+  /// not after a DEM run in the step, at most
+  /// `max_skipped_steps` in a row, never in a wetting or drying step. Approaching failure
+  /// (f above the ratio) switches the point to the DEM; the VTU fields `mobilised_strength`
+  /// and `ran_dem` show which points ran it.
+  double surrogate_yield_ratio    = 0.0;
+  double surrogate_cohesion       = 0.0; ///< c of the surrogate's yield surface [Pa]
+  double surrogate_friction_angle = 0.0; ///< phi of the surrogate's yield surface [rad]
   /// What cost() measures for load balancing. false (default): the DEM work of the point's
   /// runs in the last converged step, sum over runs of steps * (grains + interacting pairs at
   /// the run's end),
@@ -108,7 +126,9 @@ public:
   const dem::HomogenizedResponse &last_response() const { return trial_ok_ ? trial_response_ : committed_response_; }
 
 private:
-  std::vector<double> fields_of(const dem::PeriodicCell &c, const dem::HomogenizedResponse &r, double wall) const;
+  /// ran_dem: whether r is a DEM answer (1 in the VTU field ran_dem) or a skipped step's (0).
+  std::vector<double> fields_of(const dem::PeriodicCell &c, const dem::HomogenizedResponse &r, double wall,
+                                bool ran_dem) const;
   /// Makes `response` the trial answer to increment h without a DEM run (a reused answer, or
   /// one from the tangent when `approximate`); trial_ keeps its cell.
   void set_trial_without_dem(const dem::HomogenizedResponse &response, double alpha, const dem::Mat3 &h,
@@ -122,6 +142,11 @@ private:
   /// Whether strain, error estimate and network allow answering G from the tangent (the
   /// count of steps skipped in a row aside).
   bool skip_gate_open(const dem::Mat3 &G) const;
+  /// Whether the surrogate may answer G: both the last DEM stress and the answer to G are
+  /// far enough inside the yield surface (DemPointSettings::surrogate_yield_ratio).
+  bool surrogate_gate_open(const dem::Mat3 &G) const;
+  /// Mobilised Mohr-Coulomb strength of a stress for the surrogate's c and phi [-].
+  double mobilisation(const dem::Mat3 &stress) const;
 
   /// Water content the trial state must have at time_ [-].
   double target_water_content() const;
@@ -189,7 +214,8 @@ struct DemUpdateStats
   std::int64_t unrelaxed = 0;       ///< DEM runs whose relaxation ended at 'maximum relax steps'
   std::int64_t reused = 0;          ///< updates answered by reuse (no DEM run, exact)
   std::int64_t tangent_answers = 0; ///< updates answered from the tangent (approximate)
-  std::int64_t skipping_answers = 0; ///< updates answered by step skipping
+  std::int64_t skipping_answers = 0; ///< updates answered by step skipping (either gate)
+  std::int64_t surrogate_answers = 0; ///< of which the surrogate's gate alone allowed
   std::int64_t skipped_steps = 0;    ///< committed point-steps that ran no DEM (skipped)
   std::int64_t rechecks = 0;         ///< committed DEM answers that followed skipped steps
   /// Error indicator of each forced re-check: a step skipped but for the count of steps

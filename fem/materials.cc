@@ -1,6 +1,7 @@
 #include "fem/materials.h"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace meniscus::fem
@@ -224,5 +225,16 @@ std::vector<double> DruckerPragerMaterial::field_values() const
 std::unique_ptr<MaterialPoint> DruckerPragerMaterial::clone() const
 {
   return std::make_unique<DruckerPragerMaterial>(*this);
+}
+double mohr_coulomb_mobilisation(const SymmetricTensor<2, 3> &stress, double cohesion, double friction_angle)
+{
+  // Eigenvalues in descending order: the most tensile first, so compression-positive s1 = -e[2]
+  // and s3 = -e[0].
+  const auto   e  = dealii::eigenvalues(stress);
+  const double s1 = -e[2], s3 = -e[0];
+  const double strength = (s1 + s3) * std::sin(friction_angle) + 2.0 * cohesion * std::cos(friction_angle);
+  if (!(strength > 0.0))
+    return std::numeric_limits<double>::infinity();
+  return (s1 - s3) / strength;
 }
 } // namespace meniscus::fem

@@ -104,4 +104,13 @@ private:
 
 /// eta, xi of the cone for a friction (or dilatancy) angle [rad].
 void drucker_prager_cone(double angle, ConeMatching matching, double &eta, double &xi);
+
+/// Mobilised fraction of the Mohr-Coulomb strength of a stress (tension positive, as every
+/// stress of this code) for cohesion c [Pa] >= 0 and friction angle phi [rad] in [0, pi/2):
+///   f = (s1 - s3) / ((s1 + s3) sin(phi) + 2 c cos(phi)),
+/// with s1 >= s3 the major and minor principal stresses taken compression positive (Coulomb's
+/// criterion in principal stresses: f = 1 on the yield surface, 0 at an isotropic stress; e.g.
+/// D.M. Wood, Soil Behaviour and Critical State Soil Mechanics, 1990, sect. 2.6). Beyond the
+/// apex of the cone (denominator <= 0, a mean tension the cohesion cannot hold) f = +inf.
+double mohr_coulomb_mobilisation(const SymmetricTensor<2, 3> &stress, double cohesion, double friction_angle);
 } // namespace meniscus::fem

@@ -37,6 +37,13 @@ def skip(strain, error, steps="4"):
             ("DEM cells", "maximum skipped steps"): steps}
 
 
+# The cells' own strength for the surrogate: the peak friction angle of their biaxial test
+# (examples/bvp/biaxial_dry.prm, 643 Pa of axial stress at 300 Pa: phi = 31.1 deg; no cohesion dry).
+def surrogate(ratio, steps="4"):
+    return {("DEM cells", "surrogate yield ratio"): ratio, ("DEM cells", "surrogate friction angle"): "31.1",
+            ("DEM cells", "surrogate cohesion"): "0", ("DEM cells", "maximum skipped steps"): steps}
+
+
 # name -> (knob, value, overrides)
 CASES = {
     "off": ("reference", "off", {}),
@@ -45,6 +52,13 @@ CASES = {
     "error_3e-2": ("skip error tolerance", "3e-2", skip("1e-3", "3e-2")),
     "strain_1e-4": ("skip strain tolerance", "1e-4", skip("1e-4", "1e-2")),
     "max_skipped_8": ("maximum skipped steps", "8", skip("1e-3", "1e-2", "8")),
+    "surrogate_0.3": ("surrogate yield ratio", "0.3", surrogate("0.3")),
+    "surrogate_0.5": ("surrogate yield ratio", "0.5", surrogate("0.5")),
+    "surrogate_0.7": ("surrogate yield ratio", "0.7", surrogate("0.7")),
+    "surrogate_0.5_max8": ("surrogate yield ratio, maximum skipped steps 8", "0.5",
+                           surrogate("0.5", "8")),
+    "error_1e-2+surrogate_0.5": ("skip error tolerance and surrogate yield ratio", "1e-2, 0.5",
+                                 {**skip("1e-3", "1e-2"), **surrogate("0.5")}),
 }
 
 
@@ -81,12 +95,13 @@ def main():
             "final_pressure_Pa": pushed[-1][1], "completed": r["completed"],
             "newton_iterations": r["newton_iterations"], "cell_updates": c["cell_updates"],
             "point_steps_skipped": c.get("point_steps_skipped", 0),
+            "surrogate_answers": c.get("surrogate_answers", 0),
             "forced_rechecks": c.get("skip_forced_rechecks", 0),
             "forced_recheck_error_median": c.get("skip_forced_recheck_error_median"),
             "forced_recheck_error_max": c.get("skip_forced_recheck_error_max")})
     data = {"problem": "strip footing on dry DEM cells, examples/bvp/footing_dem_dry.prm pushed 2 mm "
                        "(96 cells of 150 grains, 20 load steps)",
-            "reference": "the same run with step skipping off",
+            "reference": "the same run with step skipping and the surrogate off",
             "error_definition": "relative L2 of the footing pressure over the settlement steps, over the "
                                 "reference's largest pressure",
             "point_steps": 96 * 20, "jobs": jobs, "results": results}
@@ -108,24 +123,26 @@ def report(data, outdir):
     ax.set_yscale("log")
     ax.set_xlabel("wall time of the run [s] (one rank)")
     ax.set_ylabel("relative L2 error of the footing pressure [-]")
-    ax.set_title("footing on DEM cells: step skipping, speed against error")
+    ax.set_title("footing on DEM cells: step skipping and surrogate, speed against error")
     fig.tight_layout()
     fig.savefig(os.path.join(outdir, "speed_vs_error_skipping.png"), dpi=120)
     off = next(r for r in rows if r["name"] == "off")
-    md = ["# Speed against error: step skipping on a footing", "", data["problem"] + ".", "",
+    md = ["# Speed against error: step skipping and the surrogate on a footing", "", data["problem"] + ".", "",
           f"Reference: {data['reference']} ({off['wall_s']:.0f} s, {off['cell_updates']} cell updates). "
           f"Error: {data['error_definition']}. Runs two at a time on this shared 2-core machine, one rank "
           "each: compare wall times as ratios within the campaign (benchmarks/speed_vs_error/skipping.py).", "",
           "![pareto](speed_vs_error_skipping.png)", "",
           "| setting | knob | value | wall_s | wall / reference | error (L2) | final pressure error | cell updates | "
-          "point-steps skipped (of 1920) | forced re-checks | their miss: median / max | Newton its | front |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+          "point-steps skipped (of 1920) | surrogate answers | forced re-checks | their miss: median / max | "
+          "Newton its | front |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         miss = ("" if r["forced_recheck_error_median"] is None else
                 f"{r['forced_recheck_error_median']:.4f} / {r['forced_recheck_error_max']:.4f}")
         md.append(f"| {r['name']} | {r['knob']} | {r['value']} | {r['wall_s']:.1f} | {r['wall_s'] / off['wall_s']:.2f} | "
                   f"{r['error']:.4f} | {r['final_pressure_error']:.4f} | {r['cell_updates']} | "
-                  f"{r['point_steps_skipped']} | {r['forced_rechecks']} | {miss} | {r['newton_iterations']} | "
+                  f"{r['point_steps_skipped']} | {r['surrogate_answers']} | {r['forced_rechecks']} | {miss} | "
+                  f"{r['newton_iterations']} | "
                   f"{'yes' if r['name'] in front else ''} |")
     write_atomic(os.path.join(outdir, "speed_vs_error_skipping.md"), "\n".join(md) + "\n")
 

@@ -1019,6 +1019,8 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
           const long tangent_answers = dealii::Utilities::MPI::sum(static_cast<long>(st.tangent_answers), MPI_COMM_WORLD);
           const long skipping_answers = dealii::Utilities::MPI::sum(static_cast<long>(st.skipping_answers), MPI_COMM_WORLD);
           const long skipped_steps = dealii::Utilities::MPI::sum(static_cast<long>(st.skipped_steps), MPI_COMM_WORLD);
+          const long surrogate_answers =
+            dealii::Utilities::MPI::sum(static_cast<long>(st.surrogate_answers), MPI_COMM_WORLD);
           const long rechecks = dealii::Utilities::MPI::sum(static_cast<long>(st.rechecks), MPI_COMM_WORLD);
           const long largest_cell =
             dealii::Utilities::MPI::max(static_cast<long>(st.largest_cell_grains), MPI_COMM_WORLD);
@@ -1054,7 +1056,14 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
               c.set("tangent_answer_tolerance", material.dem_cells->settings->tangent_answer_tolerance);
               const auto &ps = *material.dem_cells->settings;
               c.set("skip_strain_tolerance", ps.skip_strain_tolerance);
-              if (ps.skip_strain_tolerance > 0)
+              c.set("surrogate_yield_ratio", ps.surrogate_yield_ratio);
+              if (ps.surrogate_yield_ratio > 0)
+                {
+                  c.set("surrogate_cohesion_Pa", ps.surrogate_cohesion);
+                  c.set("surrogate_friction_angle_deg", ps.surrogate_friction_angle * 180.0 / M_PI);
+                  c.set("surrogate_answers", surrogate_answers);
+                }
+              if (ps.skip_strain_tolerance > 0 || ps.surrogate_yield_ratio > 0)
                 {
                   c.set("skip_error_tolerance", ps.skip_error_tolerance);
                   c.set("maximum_skipped_steps", static_cast<long>(ps.max_skipped_steps));

@@ -130,6 +130,24 @@ void declare_dem_cells(ParameterHandler &prm)
           "tolerance').");
   declare(prm, "maximum skipped steps", "4", Integer(1),
           "Consecutive load steps a point may skip before a forced DEM re-check [-].");
+  declare(prm, "surrogate yield ratio", "0", Double(0.0, 1.0),
+          "Cohesive-frictional surrogate, an approximation, off at 0: a Gauss point answers a whole "
+          "load step from linear elasticity about its last DEM state (stress and tangent of that "
+          "state, as step skipping does) while the mobilised Mohr-Coulomb strength f = (s1 - s3) / "
+          "((s1 + s3) sin phi + 2 c cos phi) (principal stresses, compression positive) of both "
+          "that state and the surrogate's answer is at most this ratio [-], 0 < ratio < 1, and the "
+          "estimated error r e is at most 'skip error tolerance' (the surrogate lifts the strain "
+          "limit 'skip strain tolerance' far from failure, not the error estimate), with "
+          "c = 'surrogate cohesion' and phi = 'surrogate friction angle' calibrated from cell tests "
+          "of the same cells. Same rules as 'skip strain tolerance' (not before the point's first "
+          "DEM answer, not after a DEM run in the step, at most 'maximum skipped steps' in a row, never in a wetting or drying step); "
+          "approaching failure switches the point to the DEM. VTU fields mobilised_strength and "
+          "ran_dem show which points ran the DEM; summary.json counts surrogate_answers.");
+  declare(prm, "surrogate cohesion", "0", Double(0.0),
+          "Cohesion c of the surrogate's Mohr-Coulomb surface [Pa] (see 'surrogate yield ratio').");
+  declare(prm, "surrogate friction angle", "30", Double(0.0, 89.0),
+          "Friction angle phi of the surrogate's Mohr-Coulomb surface [degrees] (see 'surrogate "
+          "yield ratio').");
   declare(prm, "minimum coordination", "1", Double(0.0),
           "Below this many contacts per grain the cell has lost its network: the fallback tangent "
           "is used and the point is flagged (field fallback_tangent) [-].");
@@ -194,6 +212,13 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   settings->skip_strain_tolerance     = prm.get_double("skip strain tolerance");
   settings->skip_error_tolerance      = prm.get_double("skip error tolerance");
   settings->max_skipped_steps         = prm.get_integer("maximum skipped steps");
+  settings->surrogate_yield_ratio     = prm.get_double("surrogate yield ratio");
+  if (settings->surrogate_yield_ratio >= 1.0)
+    throw dem::InputError("subsection 'DEM cells': surrogate yield ratio = " + prm.get("surrogate yield ratio") +
+                          "; allowed: 0 (off) or 0 < ratio < 1 (at 1 the surrogate would answer on "
+                          "the yield surface itself)");
+  settings->surrogate_cohesion       = prm.get_double("surrogate cohesion");
+  settings->surrogate_friction_angle = prm.get_double("surrogate friction angle") * M_PI / 180.0;
   settings->balance_by_wall_time      = prm.get("load balancing cost") == "wall-time";
   const std::string tangent = prm.get("tangent");
   settings->tangent = tangent == "network"          ? coupling::TangentKind::network

@@ -108,6 +108,8 @@ expect 2 "load program = '0:0, 1:3': load time 3 is outside the problem's progra
 expect 2 "'1-2' is not a pair t:s of two numbers" -- "$meniscus" bvp "$(p lp3.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:0, 1-2\nend\n")"
 expect 2 "must start at 0:0" -- "$meniscus" bvp "$(p lp4.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:1, 1:2\nend\n")"
 expect 2 "water content = '0.01 - 0.02\\*t' evaluates to -[0-9.e-]+ at a Gauss point at t = [0-9.]+; allowed: 0 <= w <= 1" -- "$meniscus" bvp "$(p lp5.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:0, 1:1\nend\nsubsection Material\n  set material = dem\nend\nsubsection DEM cells\n  set water content = 0.01 - 0.02*t\n  subsection Packing\n    set number of grains = 30\n  end\nend\n")"
+# The surrogate at a yield ratio of 1 would answer on the yield surface itself.
+expect 2 "surrogate yield ratio = 1; allowed: 0 \\(off\\) or 0 < ratio < 1" -- "$meniscus" bvp "$(p surr.prm "set output directory = $work/lp\nsubsection Material\n  set material = dem\nend\nsubsection DEM cells\n  set surrogate yield ratio = 1\nend\n")"
 
 echo "$fails failure(s)"
 [ "$fails" = 0 ]

@@ -1,6 +1,8 @@
 // The DEM material point: trial/commit/rollback semantics, exact state transfer, tangent.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <algorithm>
 
 #include "coupling/dem_material_point.h"
@@ -373,4 +375,82 @@ TEST(DemMaterialPoint, SecantTangentReproducesTheIncrementJustRun)
   EXPECT_LT((C * e - ds).norm(), 1e-9 * ds.norm());
   // and it is not the plain network stiffness, which misses the relaxed change
   EXPECT_GT((N * e - ds).norm(), 1e-3 * ds.norm());
+}
+
+namespace
+{
+/// Mohr-Coulomb mobilisation written out independently of fem::mohr_coulomb_mobilisation:
+/// principal stresses of the compression-positive stress by Eigen's symmetric eigensolver.
+double mobilised(const dem::Mat3 &stress, double c, double phi)
+{
+  const Eigen::SelfAdjointEigenSolver<dem::Mat3> eig(-0.5 * (stress + stress.transpose()));
+  const double s3 = eig.eigenvalues()[0], s1 = eig.eigenvalues()[2]; // ascending
+  return (s1 - s3) / ((s1 + s3) * std::sin(phi) + 2 * c * std::cos(phi));
+}
+
+std::size_t field(const DemMaterialPoint &mp, const std::string &name)
+{
+  const auto names = mp.field_names();
+  return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+}
+} // namespace
+
+TEST(DemMaterialPoint, SurrogateAnswersInsideTheYieldRatioAndRunsTheDemBeyondIt)
+{
+  // After one DEM step, the next step's surrogate answer is sigma_d + C_d : sym(h). The gate
+  // opens when the mobilised strength of both sigma_d and that answer is at most the ratio:
+  // with the ratio 1 % above the larger of the two the step runs no DEM, 1 % below it runs.
+  // (The error estimate it shares with the strain gate is opened wide here, and closed in the
+  // last case: no DEM answer predicts a sliding packing exactly.)
+  const double phi = 25 * M_PI / 180, c = 50.0;
+  const fem::Tensor<2, 3> h = compression(1e-4);
+  double f_max = 0;
+  {
+    DemMaterialPoint probe(settings(), dem::testing::loaded_packing());
+    const auto first = probe.update(h);
+    probe.commit();
+    const fem::SymmetricTensor<2, 3> predicted = first.stress + first.tangent * coupling::to_symmetric_tensor(coupling::to_eigen(h));
+    f_max = std::max(mobilised(coupling::to_eigen(fem::Tensor<2, 3>(first.stress)), c, phi),
+                     mobilised(coupling::to_eigen(fem::Tensor<2, 3>(predicted)), c, phi));
+    ASSERT_GT(f_max, 0.0);
+    ASSERT_LT(f_max, 0.9);
+  }
+  for (const auto &[factor, error_tolerance] : {std::pair{1.01, 1e30}, {0.99, 1e30}, {1.01, 0.0}})
+    {
+      auto s = std::make_shared<DemPointSettings>(*settings());
+      s->skip_error_tolerance     = error_tolerance;
+      s->surrogate_yield_ratio    = factor * f_max;
+      s->surrogate_cohesion       = c;
+      s->surrogate_friction_angle = phi;
+      DemMaterialPoint mp(s, dem::testing::loaded_packing());
+      mp.update(h);
+      mp.commit();
+      EXPECT_EQ(mp.field_values()[field(mp, "ran_dem [-]")], 1.0);
+      EXPECT_NEAR(mp.field_values()[field(mp, "mobilised_strength [-]")],
+                  mobilised(coupling::to_eigen(fem::Tensor<2, 3>(mp.stress())), c, phi), 1e-12);
+      const auto runs0      = dem_update_stats().wall_s.size();
+      const auto surrogate0 = dem_update_stats().surrogate_answers;
+      mp.update(h);
+      mp.commit();
+      const bool inside = factor > 1.0 && error_tolerance > 0.0;
+      EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + (inside ? 0 : 1)) << "factor " << factor;
+      EXPECT_EQ(dem_update_stats().surrogate_answers, surrogate0 + (inside ? 1 : 0));
+      EXPECT_EQ(mp.field_values()[field(mp, "ran_dem [-]")], inside ? 0.0 : 1.0);
+    }
+}
+
+TEST(DemMaterialPoint, SurrogateNeverAnswersAtOrBeyondFailure)
+{
+  // A cohesionless surface with phi = 0 is reached by any deviator: the point always runs.
+  auto s = std::make_shared<DemPointSettings>(*settings());
+  s->surrogate_yield_ratio    = 0.99;
+  s->surrogate_friction_angle = 0.0;
+  DemMaterialPoint mp(s, dem::testing::loaded_packing());
+  const auto runs0 = dem_update_stats().wall_s.size();
+  for (int step = 1; step <= 3; ++step)
+    {
+      mp.update(compression(1e-4));
+      mp.commit();
+      EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + step);
+    }
 }

@@ -157,3 +157,44 @@ TEST(DruckerPrager, PackUnpackRoundTripAndRollback)
   a.rollback();
   EXPECT_EQ((a.stress() - committed).norm(), 0.0);
 }
+
+TEST(MohrCoulomb, MobilisationIsOneOnTheSurfaceAndZeroAtAnIsotropicStress)
+{
+  // Cohesionless, phi = 30 deg: sin(phi) = 1/2, so the surface is s1 = 3 s3 (compression
+  // positive). Stresses here are tension positive, as every stress of the code.
+  const double phi = M_PI / 6;
+  SymmetricTensor<2, 3> s;
+  s[0][0] = -100, s[1][1] = -300, s[2][2] = -200; // s1 = 300, s3 = 100
+  EXPECT_NEAR(mohr_coulomb_mobilisation(s, 0.0, phi), 1.0, 1e-14);
+  s[1][1] = -200; // s1 = 200, s3 = 100: (100) / (300 / 2)
+  EXPECT_NEAR(mohr_coulomb_mobilisation(s, 0.0, phi), 2.0 / 3.0, 1e-14);
+  SymmetricTensor<2, 3> iso = -150.0 * dealii::unit_symmetric_tensor<3>();
+  EXPECT_NEAR(mohr_coulomb_mobilisation(iso, 0.0, phi), 0.0, 1e-14);
+  // phi = 0: Tresca, f = (s1 - s3) / (2 c), whatever the mean stress, tension included
+  SymmetricTensor<2, 3> t;
+  t[0][0] = 40, t[1][1] = 10, t[2][2] = 20;
+  EXPECT_NEAR(mohr_coulomb_mobilisation(t, 25.0, 0.0), 30.0 / 50.0, 1e-14);
+  // cohesive-frictional in tension: apex at (s1 + s3) sin(phi) = -2 c cos(phi)
+  const double c = 10.0, apex = -2 * c * std::cos(phi) / std::sin(phi); // s1 + s3 there
+  // (tension positive: s1 + s3 = -2 k for the stress k I)
+  SymmetricTensor<2, 3> u = -0.5 * (apex - 1.0) * dealii::unit_symmetric_tensor<3>();
+  EXPECT_TRUE(std::isinf(mohr_coulomb_mobilisation(u, c, phi)));
+  u = -0.5 * (apex + 1.0) * dealii::unit_symmetric_tensor<3>();
+  EXPECT_EQ(mohr_coulomb_mobilisation(u, c, phi), 0.0);
+}
+
+TEST(MohrCoulomb, MobilisationDoesNotDependOnTheAxes)
+{
+  // The principal stresses of a stress rotated by 40 deg about z are those it had.
+  SymmetricTensor<2, 3> d;
+  d[0][0] = -120, d[1][1] = -310, d[2][2] = -200;
+  const double a = 40 * M_PI / 180, co = std::cos(a), si = std::sin(a);
+  Tensor<2, 3> R;
+  R[0][0] = co, R[0][1] = -si, R[1][0] = si, R[1][1] = co, R[2][2] = 1;
+  const SymmetricTensor<2, 3> r = dealii::symmetrize(Tensor<2, 3>(R * Tensor<2, 3>(d) * dealii::transpose(R)));
+  ASSERT_GT(std::abs(r[0][1]), 50.0);
+  const double phi = 33 * M_PI / 180, c = 20;
+  const double expected = (310.0 - 120.0) / ((310.0 + 120.0) * std::sin(phi) + 2 * c * std::cos(phi));
+  EXPECT_NEAR(mohr_coulomb_mobilisation(r, c, phi), expected, 1e-12);
+  EXPECT_NEAR(mohr_coulomb_mobilisation(d, c, phi), expected, 1e-12);
+}

@@ -138,6 +138,20 @@ struct NewtonSettings
   /// takes up. For materials whose every update is expensive (DEM cells): the error it brings
   /// is measured, not bounded a priori (benchmarks/results/biaxial_512*.json).
   unsigned int accept_after_iterations   = 0;
+  /// Trust region on the strain of an iterate (default 0: off) [-]. Before an iterate is
+  /// assembled, the largest component of its displacement-gradient increment from the
+  /// committed state, max |grad(u - u_committed)| over the Gauss points (strain and rotation:
+  /// the measure of DEM cells' 'maximum strain per update'), is evaluated (no material update);
+  /// above this bound the Newton update is halved until it is within it (at most 30 times),
+  /// every update of a step, the first included; the prescribed displacements of the first
+  /// are applied whole (only the free dofs are halved), so a bound below the strain they
+  /// impose leaves the step to be cut back. Steps that end with an imbalance (acceptance at
+  /// the noise floor) pass it on to the first update of the next one, whose solve with a
+  /// near-singular tangent is where the wild iterates come from. For materials that an unreasonable strain
+  /// costs a failure or a long update (DEM cells: 'maximum strain per update'): the update of a
+  /// near-singular tangent can ask one point for a strain far beyond the step's, and then the
+  /// whole step is cut back. Counted in RunResult::limited_iterates.
+  double       max_iterate_strain        = 0.0;
 };
 
 /// Adaptive pseudo-time stepping: halve (cut-back) on non-convergence, grow after easy steps.
@@ -195,6 +209,8 @@ struct RunResult
   /// Iterates abandoned because a material point could not represent its increment
   /// (TrialStateError); each one cut its step back.
   unsigned int failed_material_updates = 0;
+  /// Newton updates scaled down by the trust region (NewtonSettings::max_iterate_strain).
+  unsigned int limited_iterates = 0;
   std::string  stop_reason;
 };
 
@@ -352,6 +368,9 @@ private:
   /// the tangent; updates every material point. Returns ||r|| over free dofs.
   double assemble(double t, bool with_matrix);
   void   solve_linear(dealii::TrilinosWrappers::MPI::Vector &du);
+  /// Largest |component| of grad(u - u_committed) over the Gauss points of all ranks, for the
+  /// owned solution u (no material update).
+  double largest_gradient_increment(const dealii::TrilinosWrappers::MPI::Vector &u);
   void   commit_step();
   void   rollback_step();
   /// Whether any material point of any rank holds an approximate answer. Collective.
@@ -391,6 +410,7 @@ private:
   unsigned int                                      rechecks_ = 0, failed_rechecks_ = 0;
   unsigned int                                      stagnation_accepts_ = 0;
   unsigned int                                      trial_state_failures_ = 0;
+  unsigned int                                      limited_iterates_ = 0;
   std::string                                       last_trial_failure_; ///< of the step being solved
   double                                            largest_accepted_residual_ = 0.0;
   unsigned int                                      steps_done_ = 0;

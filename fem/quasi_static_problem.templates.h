@@ -600,6 +600,31 @@ void QuasiStaticProblem<dim>::solve_linear(dealii::TrilinosWrappers::MPI::Vector
 }
 
 template <int dim>
+double QuasiStaticProblem<dim>::largest_gradient_increment(const dealii::TrilinosWrappers::MPI::Vector &u)
+{
+  {
+    dealii::TrilinosWrappers::MPI::Vector d(u);
+    d -= committed_owned_;
+    increment_ = d; // assemble() sets it again from the solution it assembles
+  }
+  dealii::FEValues<dim> fe_values(fe_, quadrature_, dealii::update_gradients);
+  const dealii::FEValuesExtractors::Vector displacement(0);
+  std::vector<Tensor<2, dim>> grads(quadrature_.size());
+  double largest = 0.0;
+  for (const auto &cell : dof_handler_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      {
+        fe_values.reinit(cell);
+        fe_values[displacement].get_function_gradients(increment_, grads);
+        for (const auto &g : grads)
+          for (unsigned int i = 0; i < dim; ++i)
+            for (unsigned int j = 0; j < dim; ++j)
+              largest = std::max(largest, std::abs(g[i][j]));
+      }
+  return dealii::Utilities::MPI::max(largest, communicator_);
+}
+
+template <int dim>
 bool QuasiStaticProblem<dim>::solve_step(double t_new)
 {
   if (!is_setup_)
@@ -724,6 +749,27 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
           // so every iterate and update lives in the same space the mixer combines.
           if (it >= 1)
             mixer.accelerate(solution_owned_, du);
+          if (newton_.max_iterate_strain > 0.0)
+            {
+              dealii::TrilinosWrappers::MPI::Vector trial(solution_owned_);
+              trial += du;
+              bool limited = false;
+              for (int k = 0; k < 30 && largest_gradient_increment(trial) > newton_.max_iterate_strain; ++k)
+                {
+                  // Halves the free dofs only: distribute() puts the prescribed increments of
+                  // the first iterate (inhomogeneous constraints) back whole.
+                  du *= 0.5;
+                  constraints_.distribute(du);
+                  trial = solution_owned_;
+                  trial += du;
+                  limited = true;
+                }
+              if (limited)
+                {
+                  ++limited_iterates_;
+                  mixer.reset(); // the scaled update is not the step the history predicts
+                }
+            }
           previous = solution_owned_;
           solution_owned_ += du;
           solution_ = solution_owned_;
@@ -870,6 +916,7 @@ RunResult QuasiStaticProblem<dim>::run()
   result.steps_accepted_at_stagnation = stagnation_accepts_;
   result.largest_accepted_residual    = largest_accepted_residual_;
   result.failed_material_updates      = trial_state_failures_;
+  result.limited_iterates             = limited_iterates_;
   result.completed  = time_ >= t_end * (1 - 1e-12);
   result.final_time = time_;
   if (result.completed)

@@ -355,6 +355,13 @@ struct SolverSection
                  "step-initial: modified Newton keeping the tangent of the first iteration of a step.");
     app::declare(prm, "line search", "true", Bool(), "Backtracking (Armijo) on ||r|| when an iteration fails to reduce it.");
     app::declare(prm, "line search steps", "6", Integer(0, 50), "Largest number of halvings [-].");
+    app::declare(prm, "maximum iterate strain", "0", Double(0.0),
+                 "Trust region, off at 0: a Newton update that would ask some Gauss point for a strain "
+                 "(largest component of the displacement-gradient increment since the last converged "
+                 "step, strain and rotation, as DEM cells measure 'maximum strain per update') above this [-] is halved until it does not (at most 30 times; no material "
+                 "update is run to check it). The prescribed displacements of a step's first update "
+                 "are applied whole (only the free dofs are halved): set the bound above the strain "
+                 "they impose. Counted in summary.json (limited_iterates).");
     app::declare(prm, "acceleration memory", "0", Integer(0, 20),
                  "Anderson acceleration of the Newton iteration: the update K^-1 r is extrapolated "
                  "from the last m updates (least squares over their differences); 0: plain Newton. "
@@ -412,6 +419,7 @@ struct SolverSection
                                                                       : fem::NewtonSettings::Tangent::step_initial;
     newton.line_search           = prm.get_bool("line search");
     newton.max_line_search_steps = prm.get_integer("line search steps");
+    newton.max_iterate_strain    = prm.get_double("maximum iterate strain");
     newton.acceleration_memory   = prm.get_integer("acceleration memory");
     newton.stagnation_tolerance  = prm.get_double("stagnation tolerance");
     newton.stagnation_gain       = prm.get_double("stagnation gain");
@@ -954,6 +962,7 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       r.set("steps_accepted_at_stagnation", static_cast<long>(result.steps_accepted_at_stagnation));
       r.set("largest_accepted_residual", result.largest_accepted_residual);
       r.set("failed_material_updates", static_cast<long>(result.failed_material_updates));
+      r.set("limited_iterates", static_cast<long>(result.limited_iterates));
       r.set("sign_convention", "history.csv: compression positive (soil mechanics); VTU stress: tension positive");
       if (problem_prm.type == "footing")
         {

@@ -476,3 +476,86 @@ TEST(Extrapolation, PredictsALinearPathAndStopsAtCorners)
   }
 }
 } // namespace
+
+/// Linear elasticity that reports a quarter of its stiffness as the tangent, and records the
+/// largest displacement-gradient component it is asked for from its second update after a commit or rollback
+/// on (the first is the assembly at the committed state, before any Newton update).
+class SoftTangentElastic : public LinearElasticMaterial
+{
+public:
+  explicit SoftTangentElastic(std::shared_ptr<double> largest)
+    : LinearElasticMaterial(E, nu)
+    , largest_(std::move(largest))
+  {}
+  MaterialResponse update(const Tensor<2, 3> &H) override
+  {
+    if (++updates_ > 1)
+      for (unsigned int i = 0; i < 2; ++i)
+        for (unsigned int j = 0; j < 2; ++j)
+          *largest_ = std::max(*largest_, std::abs(H[i][j]));
+    MaterialResponse r = LinearElasticMaterial::update(H);
+    r.tangent *= 0.25;
+    return r;
+  }
+  void commit() override
+  {
+    LinearElasticMaterial::commit();
+    updates_ = 0;
+  }
+  void rollback() override
+  {
+    LinearElasticMaterial::rollback();
+    updates_ = 0;
+  }
+  std::unique_ptr<MaterialPoint> clone() const override { return std::make_unique<SoftTangentElastic>(*this); }
+
+private:
+  std::shared_ptr<double> largest_;
+  int                     updates_ = 0;
+};
+
+/// The trust region on the strain of an iterate (NewtonSettings::max_iterate_strain). Under
+/// the confining pressure (a traction) a tangent four times too soft overshoots: its first
+/// update asks for 4 times the step's strain e*, the next for -8 e*. With the bound at 3 e*
+/// the first is halved (to 2 e*); without it 4 e* and then -8 e* are assembled. Both runs end on
+/// the closed-form elastic answer (the line search finishes the job), and only the bounded one
+/// never asks a point for more than the bound. The compression that follows is
+/// displacement-driven: its prescribed strain (5e-3 per step) stays within the bound.
+TEST(TrustRegion, NoIterateAsksForMoreStrainThanTheBound)
+{
+  CompressionTestParameters p = noisy_biaxial();
+  LoadStepping s;
+  s.initial_step = s.maximum_step = 0.5;
+  s.minimum_step = 0.1;
+  NewtonSettings n;
+  n.relative_tolerance = 1e-8;
+  n.absolute_tolerance = 1e-9;
+  // Largest strain component of half the confinement (isotropic in-plane, plane strain).
+  const double e_star = 0.5 * p.confining_pressure * (1 + nu) * (1 - 2 * nu) / E;
+  const double bound  = 3 * e_star;
+  const double loaded = closed_form::elastic_biaxial_axial_stress(E, nu, p.confining_pressure, p.final_axial_strain);
+  for (const bool limited : {false, true})
+    {
+      auto largest        = std::make_shared<double>(0.0);
+      const auto material = [largest](const Point<2> &) { return std::make_unique<SoftTangentElastic>(largest); };
+      n.max_iterate_strain = limited ? bound : 0.0;
+      QuasiStaticProblem<2> problem(MPI_COMM_WORLD, compression_test<2>(p, material), 2, n, s, {}, quiet());
+      std::map<double, std::vector<double>> rows;
+      problem.on_step = [&](double t) { rows[t] = compression_history_row(problem, p, problem.load_time(t)); };
+      const auto r = problem.run();
+      ASSERT_TRUE(r.completed) << (limited ? "bounded" : "unbounded");
+      EXPECT_EQ(r.cutbacks, 0u);
+      ASSERT_EQ(rows.count(2.0), 1u);
+      EXPECT_NEAR(rows[2.0][2], loaded, 1e-6 * loaded);
+      if (limited)
+        {
+          EXPECT_GT(r.limited_iterates, 0u);
+          EXPECT_LE(*largest, bound * (1 + 1e-9));
+        }
+      else
+        {
+          EXPECT_EQ(r.limited_iterates, 0u);
+          EXPECT_GT(*largest, 2 * bound); // the 8 e* the bound is there to refuse
+        }
+    }
+}

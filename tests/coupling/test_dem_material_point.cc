@@ -39,6 +39,18 @@ fem::Tensor<2, 3> compression(double e)
   H[0][1] = 0.3 * e;
   return H;
 }
+
+/// Steps of 1e-4 compression, each committed: every one must have run the cell.
+void expect_every_step_runs_the_dem(DemMaterialPoint &mp, int steps)
+{
+  const auto runs0 = dem_update_stats().wall_s.size();
+  for (int step = 1; step <= steps; ++step)
+    {
+      mp.update(compression(1e-4));
+      mp.commit();
+      EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + step);
+    }
+}
 } // namespace
 
 TEST(DemMaterialPoint, UpdateRestartsFromCommittedState)
@@ -318,13 +330,7 @@ TEST(DemMaterialPoint, SkippingIsGatedByTheErrorIndicatorAndTheStrain)
   s->skip_strain_tolerance = 1e-3;
   s->skip_error_tolerance  = 0.0; // no DEM answer predicts a sliding packing exactly
   DemMaterialPoint mp(s, dem::testing::loaded_packing());
-  const auto runs0 = dem_update_stats().wall_s.size();
-  for (int step = 1; step <= 3; ++step)
-    {
-      mp.update(compression(1e-4));
-      mp.commit();
-      EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + step);
-    }
+  expect_every_step_runs_the_dem(mp, 3);
   // the gate open, but the step's strain above the tolerance: the cell runs
   auto wide = std::make_shared<DemPointSettings>(*s);
   wide->skip_error_tolerance = 1e30;
@@ -446,11 +452,5 @@ TEST(DemMaterialPoint, SurrogateNeverAnswersAtOrBeyondFailure)
   s->surrogate_yield_ratio    = 0.99;
   s->surrogate_friction_angle = 0.0;
   DemMaterialPoint mp(s, dem::testing::loaded_packing());
-  const auto runs0 = dem_update_stats().wall_s.size();
-  for (int step = 1; step <= 3; ++step)
-    {
-      mp.update(compression(1e-4));
-      mp.commit();
-      EXPECT_EQ(dem_update_stats().wall_s.size(), runs0 + step);
-    }
+  expect_every_step_runs_the_dem(mp, 3);
 }

@@ -11,7 +11,8 @@
 #   biaxial_512      the multiscale comparison case (512 DEM cells, 100 load steps) on 2 ranks
 #   biaxial_512_mass_scaling   the same case with mass scaling and relaxation windows of 50 (faster)
 #   biaxial_512_surrogate      that, with the cohesive-frictional surrogate (surrogate yield ratio 0.7)
-#   biaxial_512_trust_region   that, with the noise-floor bound at 0.25 and a trust region on the iterates (fastest)
+#   biaxial_512_trust_region   that, with the noise-floor bound at 0.25 and a trust region on the iterates
+#   biaxial_512_trust_region_surrogate   that, with the surrogate of biaxial_512_surrogate (fastest)
 #   biaxial_512_ranks   its first load steps on 1 and on 2 ranks: parallel efficiency, time shares
 # Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
 set -euo pipefail
@@ -29,7 +30,7 @@ case "$name" in
   speed_vs_error) build/bin/bench_speed_vs_error benchmarks/results/speed_vs_error.json "$@" &&
     /usr/bin/python3 benchmarks/speed_vs_error/report.py benchmarks/results/speed_vs_error.json benchmarks/results ;;
   fem_scaling) mpiexec --allow-run-as-root --oversubscribe -np 2 build/bin/bench_fem_scaling "$@" ;;
-  biaxial_512|biaxial_512_mass_scaling|biaxial_512_surrogate|biaxial_512_trust_region)
+  biaxial_512|biaxial_512_mass_scaling|biaxial_512_surrogate|biaxial_512_trust_region|biaxial_512_trust_region_surrogate)
     # one real run on 2 ranks; every figure of the JSON comes from its summary.json and history.csv
     # BIAXIAL_512_WALL_LIMIT=S: stop cleanly after the first load step ending after S seconds
     # (the JSON then says completed = false and how far it got)

@@ -98,13 +98,20 @@ dem::Mat3 DemMaterialPoint::tangent_prediction(const dem::Mat3 &G) const
   return plus_tangent(cell_response_, G);
 }
 
+bool DemMaterialPoint::estimate_within_tolerance(const dem::Mat3 &G) const
+{
+  // Before the point's first DEM answer the rate is infinite (the prepared cell's tangent is
+  // the unrelaxed network stiffness, much stiffer than the response it would stand for), and
+  // inf * e, or NaN at e = 0, never passes.
+  return !cell_response_.fallback && indicator_rate_ * largest_strain(G) <= settings_->skip_error_tolerance;
+}
+
 bool DemMaterialPoint::skip_gate_open(const dem::Mat3 &G) const
 {
   const DemPointSettings &s = *settings_;
-  if (!(s.skip_strain_tolerance > 0.0) || cell_response_.fallback)
+  if (!(s.skip_strain_tolerance > 0.0))
     return false; // off: nothing to evaluate
-  const double e = largest_strain(G);
-  return e <= s.skip_strain_tolerance && indicator_rate_ * e <= s.skip_error_tolerance;
+  return largest_strain(G) <= s.skip_strain_tolerance && estimate_within_tolerance(G);
 }
 
 double DemMaterialPoint::mobilisation(const dem::Mat3 &stress) const
@@ -116,17 +123,13 @@ double DemMaterialPoint::mobilisation(const dem::Mat3 &stress) const
 bool DemMaterialPoint::surrogate_gate_open(const dem::Mat3 &G) const
 {
   const DemPointSettings &s = *settings_;
-  // Not before the first DEM answer: the prepared cell's tangent is the unrelaxed network
-  // stiffness, much stiffer than the response it would stand for (as for the strain gate,
-  // whose indicator is infinite until then).
-  if (!(s.surrogate_yield_ratio > 0.0) || cell_response_.fallback || !std::isfinite(indicator_))
+  if (!(s.surrogate_yield_ratio > 0.0))
     return false;
-  // The DEM state itself first: a point whose cell has already mobilised its strength is not
-  // described by an elastic surrogate, whatever the step asks of it.
   // The surrogate's elasticity is the cell's tangent, so its answer is held to the same error
-  // estimate as the strain gate's; what it lifts is the strain limit, far from failure.
-  return indicator_rate_ * largest_strain(G) <= s.skip_error_tolerance &&
-         mobilisation(cell_response_.stress) <= s.surrogate_yield_ratio &&
+  // estimate as the strain gate's; what it lifts is the strain limit, far from failure. The
+  // DEM state itself is tested too: a cell that has already mobilised its strength is not
+  // described by an elastic surrogate, whatever the step asks of it.
+  return estimate_within_tolerance(G) && mobilisation(cell_response_.stress) <= s.surrogate_yield_ratio &&
          mobilisation(tangent_prediction(G)) <= s.surrogate_yield_ratio;
 }
 

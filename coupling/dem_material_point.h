@@ -75,10 +75,10 @@ struct DemPointSettings
   /// a whole load step from it when the mobilised strength f (fem::mohr_coulomb_mobilisation)
   /// of both its last DEM stress and the surrogate's answer is at most this ratio [-] in
   /// (0, 1), and the estimated error r e is at most `skip_error_tolerance` (the surrogate's
-  /// elasticity is the cell's tangent; what it lifts is the strain limit `skip_strain_tolerance`),
-  /// under the same rules as the strain gate: not before the point's first DEM answer,
-  /// not after a DEM run in the step, at most
-  /// `max_skipped_steps` in a row, never in a wetting or drying step. Approaching failure
+  /// elasticity is the cell's tangent; what it lifts is the strain limit
+  /// `skip_strain_tolerance`), under the same rules as the strain gate: not before the point's
+  /// first DEM answer, not after a DEM run in the step, at most `max_skipped_steps` in a row,
+  /// never in a wetting or drying step. Approaching failure
   /// (f above the ratio) switches the point to the DEM; the VTU fields `mobilised_strength`
   /// and `ran_dem` show which points ran it.
   double surrogate_yield_ratio    = 0.0;
@@ -142,6 +142,9 @@ private:
   /// Whether strain, error estimate and network allow answering G from the tangent (the
   /// count of steps skipped in a row aside).
   bool skip_gate_open(const dem::Mat3 &G) const;
+  /// The error estimate both gates share: a network (no fallback) and indicator_rate_ * e at
+  /// most DemPointSettings::skip_error_tolerance, e the largest strain of G.
+  bool estimate_within_tolerance(const dem::Mat3 &G) const;
   /// Whether the surrogate may answer G: both the last DEM stress and the answer to G are
   /// far enough inside the yield surface (DemPointSettings::surrogate_yield_ratio).
   bool surrogate_gate_open(const dem::Mat3 &G) const;

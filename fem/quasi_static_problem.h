@@ -142,15 +142,14 @@ struct NewtonSettings
   /// assembled, the largest component of its displacement-gradient increment from the
   /// committed state, max |grad(u - u_committed)| over the Gauss points (strain and rotation:
   /// the measure of DEM cells' 'maximum strain per update'), is evaluated (no material update);
-  /// above this bound the Newton update is halved until it is within it (at most 30 times),
-  /// every update of a step, the first included; the prescribed displacements of the first
-  /// are applied whole (only the free dofs are halved), so a bound below the strain they
-  /// impose leaves the step to be cut back. Steps that end with an imbalance (acceptance at
-  /// the noise floor) pass it on to the first update of the next one, whose solve with a
-  /// near-singular tangent is where the wild iterates come from. For materials that an unreasonable strain
-  /// costs a failure or a long update (DEM cells: 'maximum strain per update'): the update of a
-  /// near-singular tangent can ask one point for a strain far beyond the step's, and then the
-  /// whole step is cut back. Counted in RunResult::limited_iterates.
+  /// above this bound the Newton update is halved until it is within it (at most 30 times).
+  /// This holds for every update of a step, the first included; the prescribed displacements
+  /// of the first are applied whole (only the free dofs are halved), so a bound below the
+  /// strain they impose leaves the step to be cut back. For materials to which an unreasonable
+  /// strain costs a failure or a long update (DEM cells: 'maximum strain per update'): solved
+  /// with a near-singular tangent, an update can ask one point for a strain far beyond the
+  /// step's, typically the first update after a step accepted with an imbalance (at the noise
+  /// floor), and the whole step is then cut back. Counted in RunResult::limited_iterates.
   double       max_iterate_strain        = 0.0;
 };
 
@@ -368,6 +367,8 @@ private:
   /// the tangent; updates every material point. Returns ||r|| over free dofs.
   double assemble(double t, bool with_matrix);
   void   solve_linear(dealii::TrilinosWrappers::MPI::Vector &du);
+  /// increment_ (ghosted) = u - u_committed, for the owned solution u.
+  void   set_increment(const dealii::TrilinosWrappers::MPI::Vector &u);
   /// Largest |component| of grad(u - u_committed) over the Gauss points of all ranks, for the
   /// owned solution u (no material update).
   double largest_gradient_increment(const dealii::TrilinosWrappers::MPI::Vector &u);

@@ -397,11 +397,7 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
   rhs_                    = 0;
   unconstrained_residual_ = 0;
   internal_force_         = 0;
-  {
-    dealii::TrilinosWrappers::MPI::Vector d(solution_owned_);
-    d -= committed_owned_;
-    increment_ = d;
-  }
+  set_increment(solution_owned_);
 
   const double          s   = load_time(t); // loads at load time s, materials at pseudo-time t
   const unsigned int    n_q = quadrature_.size(), n_dofs_cell = fe_.n_dofs_per_cell();
@@ -600,13 +596,17 @@ void QuasiStaticProblem<dim>::solve_linear(dealii::TrilinosWrappers::MPI::Vector
 }
 
 template <int dim>
+void QuasiStaticProblem<dim>::set_increment(const dealii::TrilinosWrappers::MPI::Vector &u)
+{
+  dealii::TrilinosWrappers::MPI::Vector d(u);
+  d -= committed_owned_;
+  increment_ = d;
+}
+
+template <int dim>
 double QuasiStaticProblem<dim>::largest_gradient_increment(const dealii::TrilinosWrappers::MPI::Vector &u)
 {
-  {
-    dealii::TrilinosWrappers::MPI::Vector d(u);
-    d -= committed_owned_;
-    increment_ = d; // assemble() sets it again from the solution it assembles
-  }
+  set_increment(u); // assemble() sets it again from the solution it assembles
   dealii::FEValues<dim> fe_values(fe_, quadrature_, dealii::update_gradients);
   const dealii::FEValuesExtractors::Vector displacement(0);
   std::vector<Tensor<2, dim>> grads(quadrature_.size());

@@ -448,7 +448,9 @@ TEST(DemMaterialPoint, SurrogateAnswersInsideTheYieldRatioAndRunsTheDemBeyondIt)
 TEST(DemMaterialPoint, SurrogateNeverAnswersAtOrBeyondFailure)
 {
   // A cohesionless surface with phi = 0 is reached by any deviator: the point always runs.
+  // The error estimate is opened wide, so that the yield test is the only thing that closes it.
   auto s = std::make_shared<DemPointSettings>(*settings());
+  s->skip_error_tolerance     = 1e30;
   s->surrogate_yield_ratio    = 0.99;
   s->surrogate_friction_angle = 0.0;
   DemMaterialPoint mp(s, dem::testing::loaded_packing());

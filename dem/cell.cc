@@ -348,16 +348,24 @@ void PeriodicCell::compute_forces()
   double *cb0 = chunk_columns_.data(), *cb1 = cb0 + chunk, *cb2 = cb1 + chunk, *cri = cb2 + chunk,
          *crj = cri + chunk;
   std::int64_t n_interacting = 0;
-  for (std::size_t c0 = 0; c0 < pairs_.size(); c0 += chunk)
+  if (!near_valid_ || near_list_expired())
+    build_near_list<wet>();
+  // Chunks are cut at the same list indices whatever the near list holds, so that the
+  // batches, hence the order of every sum, do not depend on near_margin_fraction.
+  std::size_t c1 = 0;
+  for (std::size_t l0 = 0; l0 < pairs_.size(); l0 += chunk)
     {
-      const std::size_t c1 = std::min(pairs_.size(), c0 + chunk);
+      const std::size_t c0 = c1;
+      c1 = static_cast<std::size_t>(
+        std::lower_bound(near_.begin() + c0, near_.end(), static_cast<std::uint32_t>(l0 + chunk)) - near_.begin());
       // Pass 1: which list pairs interact this step. About half of a Verlet list is not in
       // contact, and that half is unpredictable: branching on it costs a mispredicted branch
       // per pair. The pairs that interact are compacted without branches; a pair that does not
       // interact loses its state here (its spring restarts from zero at the next contact).
       std::size_t n_active = 0;
-      for (std::size_t p = c0; p < c1; ++p)
+      for (std::size_t q = c0; q < c1; ++q)
         {
+          const std::uint32_t p = near_[q];
           Pair &P = pairs_[p];
           const double *xi = x + 3 * P.i, *xj = x + 3 * P.j, *s = shift_table_[P.shift].data();
           const double b0 = xj[0] + s[0] - xi[0], b1 = xj[1] + s[1] - xi[1], b2 = xj[2] + s[2] - xi[2];
@@ -366,7 +374,7 @@ void PeriodicCell::compute_forces()
           if constexpr (wet)
             touch |= (P.state & Pair::has_bridge) != 0;
           P.state &= static_cast<std::uint8_t>(-static_cast<int>(touch));
-          active_[n_active] = static_cast<std::uint32_t>(p);
+          active_[n_active] = p;
           cb0[n_active] = b0, cb1[n_active] = b1, cb2[n_active] = b2, cri[n_active] = ri, crj[n_active] = rj;
           n_active += touch;
         }
@@ -537,6 +545,13 @@ void PeriodicCell::integrate_grains(const Mat3 &A)
         }
     }
   max_disp2_ = max_d2;
+  // A sum of per-step maxima: no grain has moved farther since the near list was drawn. In a
+  // loop of its own: computed in the loop above, it changed the round-off of the compiled
+  // position update, hence every trajectory (found against the previous build).
+  double max_v2 = 0.0;
+  for (std::size_t i = 0; i < 3 * n; i += 3)
+    max_v2 = std::max(max_v2, v[i] * v[i] + v[i + 1] * v[i + 1] + v[i + 2] * v[i + 2]);
+  near_disp_ += step * std::sqrt(max_v2);
   // -sum m v (x) v, divided by the volume of the new cell in integrate().
   stress_kinetic_ << kin[0], kin[5], kin[4], kin[5], kin[1], kin[3], kin[4], kin[3], kin[2];
   stress_kinetic_ *= -1.0;
@@ -568,6 +583,53 @@ bool PeriodicCell::needs_rebuild() const
   const Mat3   Frel = h * h_at_build_.inverse() - Mat3::Identity();
   const double cut  = 2.0 * r_max_ + range_ + skin_;
   return 2.0 * std::sqrt(max_disp2_) + Frel.norm() * cut > 0.9 * skin_;
+}
+
+bool PeriodicCell::near_list_expired() const
+{
+  // A pair left out was at least near_margin_ beyond contact and at most near_reach_ apart. Its
+  // gap has since shrunk by at most twice the largest fluctuating motion plus the affine
+  // change |F_rel - I| * near_reach_ (as in needs_rebuild, one level down).
+  if (near_margin_ != near_margin_fraction * skin_) // the setting changed: take it up now
+    return true;
+  const Mat3 Frel = h * h_at_near_.inverse() - Mat3::Identity();
+  return 2.0 * near_disp_ + Frel.norm() * near_reach_ > 0.9 * near_margin_;
+}
+
+template <bool wet>
+void PeriodicCell::build_near_list()
+{
+  for (std::uint8_t k = 0; k < 27; ++k)
+    {
+      const auto c = shift_components(k);
+      shift_table_[k] = h.col(0) * c[0] + h.col(1) * c[1] + h.col(2) * c[2];
+    }
+  const double *x = grains.x.data()->data(), *r = grains.r.data();
+  near_margin_ = near_margin_fraction * skin_;
+  near_reach_  = 0.0;
+  near_.clear();
+  for (std::size_t p = 0; p < pairs_.size(); ++p)
+    {
+      Pair &P = pairs_[p];
+      const double *xi = x + 3 * P.i, *xj = x + 3 * P.j, *s = shift_table_[P.shift].data();
+      const double b0 = xj[0] + s[0] - xi[0], b1 = xj[1] + s[1] - xi[1], b2 = xj[2] + s[2] - xi[2];
+      const double d2 = b0 * b0 + b1 * b1 + b2 * b2, reach = r[P.i] + r[P.j] + near_margin_;
+      bool keep = d2 < reach * reach;
+      if constexpr (wet)
+        keep |= (P.state & Pair::has_bridge) != 0;
+      if (keep)
+        near_.push_back(static_cast<std::uint32_t>(p));
+      else
+        {
+          P.state    = 0; // apart and unbridged: what the step's contact test would leave
+          near_reach_ = std::max(near_reach_, d2);
+        }
+    }
+  near_reach_ = std::sqrt(near_reach_);
+  near_disp_  = 0.0;
+  h_at_near_  = h;
+  near_valid_ = true;
+  ++n_near_builds_;
 }
 
 void PeriodicCell::rebuild_neighbours()
@@ -845,6 +907,7 @@ void PeriodicCell::build_list()
   x_at_build_.assign(n, Vec3::Zero());
   max_disp2_  = 0.0;
   h_at_build_ = h;
+  near_valid_ = false;
 }
 
 double PeriodicCell::unbalanced_force_ratio() const

@@ -209,6 +209,13 @@ public:
   double     skin_factor   = 0.15;     ///< Verlet skin as a fraction of the mean diameter [-]
   bool       kinetic_stress = false;   ///< add -sum m v v / V to the stress
   bool       compute_stiffness = true; ///< accumulate contact_stiffness() (needed by servos)
+  /// Margin of the near-pair list, as a fraction of the Verlet skin [-]. A step tests for
+  /// contact only the list pairs that were within this margin of contact (or bridged) when the
+  /// near list was last drawn, and the list is drawn again before an excluded pair could have
+  /// closed that margin (the skin's own argument, one level down). About half of a Verlet list
+  /// is not in contact; this halves the per-step scan without changing which pairs interact,
+  /// so results are the same bit for bit at any value >= 0 (0: drawn every step).
+  double     near_margin_fraction = 0.25;
   /// Replication of a cell that has become too thin (a setting, not saved with the state).
   /// 0 (the default): a lattice height below the interaction cut-off (largest diameter +
   /// bridge range + skin) is a RunError. Otherwise, while the cell has at most max_grains / 2
@@ -262,6 +269,8 @@ public:
   /// Pairs the last step ran the laws on: contacts and bridges at a distance.
   std::int64_t n_interacting() const { return n_interacting_; }
   std::int64_t n_rebuilds() const { return n_rebuilds_; }
+  /// Times the near-pair list was drawn (near_margin_fraction).
+  std::int64_t n_near_builds() const { return n_near_builds_; }
   const std::vector<Pair> &pairs() const { return pairs_; }
   const std::vector<Bridge> &bridges() const { return bridges_; }
   /// Image shift vector h n of a pair.
@@ -309,6 +318,11 @@ private:
   void integrate_grains(const Mat3 &A);
   bool needs_rebuild() const;
   void build_list();
+  /// Draws near_ from the Verlet list at the current positions; clears the state of the pairs
+  /// left out (none of them touches, as the contact test of the step would have found).
+  template <bool wet>
+  void build_near_list();
+  bool near_list_expired() const;
   /// Doubles the cell along a lattice vector whose height is below the cut-off while
   /// max_grains allows it; remap_pairs(n_old, axis) re-expresses the pair history.
   template <class RemapPairs>
@@ -319,6 +333,13 @@ private:
   std::vector<Pair>   pairs_;
   std::vector<std::uint32_t> active_; ///< scratch: the list pairs that interact this step
   std::vector<double>        chunk_columns_; ///< scratch: their branch vectors and radii (by columns)
+  /// Indices of the list pairs within the near margin of contact, or bridged, in list order.
+  std::vector<std::uint32_t> near_;
+  bool                near_valid_    = false; ///< false: draw near_ before the next step
+  Mat3                h_at_near_     = Mat3::Identity();
+  double              near_disp_     = 0.0; ///< bound on any grain's fluctuating motion since [m]
+  double              near_reach_    = 0.0; ///< largest distance of a pair left out [m]
+  double              near_margin_   = 0.0; ///< the margin it was drawn with [m]
   std::vector<Bridge> bridges_;
   std::vector<Vec3>   x_at_build_;
   Mat3                h_at_build_ = Mat3::Identity();
@@ -332,7 +353,8 @@ private:
   Mat3                stress_kinetic_   = Mat3::Zero();
   std::array<double, 6> stiffness_{};
   double              sum_contact_force_ = 0.0;
-  std::int64_t        n_contacts_ = 0, n_bridges_ = 0, n_sliding_ = 0, n_rebuilds_ = 0, n_interacting_ = 0;
+  std::int64_t        n_contacts_ = 0, n_bridges_ = 0, n_sliding_ = 0, n_rebuilds_ = 0, n_interacting_ = 0,
+                      n_near_builds_ = 0;
   std::array<Vec3, 27> shift_table_;
 };
 

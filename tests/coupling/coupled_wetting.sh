@@ -1,19 +1,26 @@
 #!/usr/bin/env bash
 # A drying stage at held boundary loads (issue 6, item 3). The tiny biaxial of tiny_biaxial.prm,
 # wet at w = 1 %, is compressed to 2 % axial strain over t in [0, 2]; then the load program holds
-# the platen and the lateral pressure (s = 2) while w falls linearly to 0 over t in [2, 3]. A dry
-# twin runs the same program with w = 0. What must hold:
+# the platen and the lateral pressure (s = 2) while w falls linearly to 0 over t in [2, 3]. A
+# wet twin runs the same program with w = 1 % throughout: the two runs are the same computation
+# up to t = 2, and differ only by the water after it. What must hold:
 #  - the held stage holds: the prescribed axial strain and the load time do not change;
 #  - the history's water column is the expression's value, 1 % down to 0;
-#  - drying removes the capillary cohesion, so the deviator the wet sample carried falls by far
-#    more than the dry twin's drifts over the same held stage (relaxation noise, ~1 %): at least
-#    20 % against at most 5 %. If the water change were ignored both would drift alike.
+#  - the two runs agree bit for bit up to t = 2;
+#  - drying removes the capillary cohesion: at t = 3 the dried sample carries a deviator at
+#    least 20 % below its twin's. If the water change were ignored the two would be identical.
+# The twin is wet, not dry, because a sample at failure held at a fixed platen and a constant
+# lateral stress goes on deforming inside and its deviator relaxes, wet or dry, by an amount
+# that depends on the path's round-off: a dry twin drifted by 1 % on one CPU and by 5.5 % on
+# another (a Zen 3 build, 2026-12-20), where the test asked for at most 5 %. The wet twin is
+# the same sample under the same held loads, so the comparison isolates the water (on that
+# build: 987.4 Pa at t = 2; at t = 3 the twin 981.3 Pa, the dried sample 561.1 Pa).
 # Usage: coupled_wetting.sh meniscus prm
 set -eu
 meniscus="$1"; prm="$2"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
-for case in wet dry; do
-  w='0.01*(1 - min(max(t - 2, 0), 1))'; [ $case = dry ] && w=0
+for case in dried twin; do
+  w='0.01*(1 - min(max(t - 2, 0), 1))'; [ $case = twin ] && w=0.01
   sed -e "s|OUTDIR|$work/$case|" \
       -e "s|set water content = 0|set water content = $w|" \
       -e "s|set final axial strain = 0.004|set final axial strain = 0.02|" \
@@ -31,21 +38,22 @@ def table(case):
     return [{h.split(" ")[0]: float(v) for h, v in zip(head, r)} for r in rows[1:]]
 def at(rows, t):
     return [r for r in rows if abs(r["program_time"] - t) < 1e-9][0]
-wet, dry = table("wet"), table("dry")
-for r in wet:
+dried, twin = table("dried"), table("twin")
+for r in dried:
     t = r["program_time"]
     assert all(math.isfinite(v) for v in r.values()), r
     w = 0.01 * (1 - min(max(t - 2, 0), 1))
     assert abs(r["water_content_at_origin"] - w) < 1e-12, (t, r["water_content_at_origin"], w)
     if t >= 2:
         assert r["load_time"] == 2.0 and abs(r["axial_strain"] - 0.02) < 1e-12, r
-assert "water_content_at_origin" not in dry[0], "a constant water content needs no column"
-drop_wet = 1 - at(wet, 3)["deviator_stress"] / at(wet, 2)["deviator_stress"]
-drift_dry = abs(1 - at(dry, 3)["deviator_stress"] / at(dry, 2)["deviator_stress"])
-print("deviator before/after the stage: wet %.1f -> %.1f Pa (drop %.1f %%), dry %.1f -> %.1f Pa (drift %.1f %%)"
-      % (at(wet, 2)["deviator_stress"], at(wet, 3)["deviator_stress"], 100 * drop_wet,
-         at(dry, 2)["deviator_stress"], at(dry, 3)["deviator_stress"], 100 * drift_dry))
-assert drift_dry < 0.05, "the dry twin drifted %.3f over a held stage" % drift_dry
-assert drop_wet > 0.20, "drying at held loads lowered the deviator by only %.3f" % drop_wet
+assert "water_content_at_origin" not in twin[0], "a constant water content needs no column"
+for a, b in zip(dried, twin):
+    if a["program_time"] <= 2:
+        assert a == dict(b, water_content_at_origin=a["water_content_at_origin"]), (a, b)
+q_dried, q_twin, q_2 = at(dried, 3)["deviator_stress"], at(twin, 3)["deviator_stress"], at(dried, 2)["deviator_stress"]
+drop = 1 - q_dried / q_twin
+print("deviator at t = 2: %.1f Pa; at t = 3: dried %.1f Pa, wet twin %.1f Pa (%.1f %% below the twin)"
+      % (q_2, q_dried, q_twin, 100 * drop))
+assert drop > 0.20, "drying at held loads lowered the deviator by only %.3f below the wet twin" % drop
 print("ok")
 PY

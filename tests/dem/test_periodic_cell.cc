@@ -170,3 +170,74 @@ TEST(PeriodicCell, StressSymmetricAtEquilibrium)
   const Mat3 s = c.stress();
   EXPECT_LT((s - s.transpose()).norm(), 2e-2 * stress_scale(c));
 }
+
+namespace
+{
+/// Runs `base` with near-list margins 0 (drawn every step: every list pair tested every step,
+/// as without the near list), 0.02, 0.1 and 1e9 (never trimmed) and expects the same state bit
+/// for bit; returns the margin-0 run.
+PeriodicCell same_at_every_margin(const PeriodicCell &base, int steps, const std::string &scene)
+{
+  const std::vector<double> margins = {0.0, 0.02, 0.1, 1e9};
+  std::vector<PeriodicCell> runs;
+  for (double m : margins)
+    {
+      PeriodicCell c = base;
+      c.near_margin_fraction = m;
+      c.run(steps);
+      runs.push_back(c);
+    }
+  const PeriodicCell &every_step = runs[0];
+  EXPECT_GE(every_step.n_near_builds() - base.n_near_builds(), steps) << scene;
+  EXPECT_GT(runs[1].n_near_builds() - base.n_near_builds(), 20) << scene; // redrawn often
+  for (std::size_t k = 1; k < runs.size(); ++k)
+    {
+      const PeriodicCell &c = runs[k];
+      const std::string what = scene + ", margin " + std::to_string(margins[k]);
+      EXPECT_EQ(c.n_contacts(), every_step.n_contacts()) << what;
+      EXPECT_EQ(c.n_bridges(), every_step.n_bridges()) << what;
+      EXPECT_TRUE(c.stress() == every_step.stress()) << what;
+      bool same = true;
+      for (std::size_t i = 0; i < c.grains.size(); ++i)
+        same = same && c.grains.x[i] == every_step.grains.x[i] && c.grains.w[i] == every_step.grains.w[i];
+      EXPECT_TRUE(same) << what;
+    }
+  return every_step;
+}
+} // namespace
+
+TEST(PeriodicCell, NearListMarginChangesNoResult)
+{
+  // The near-pair list only spares the contact test of pairs that cannot touch before it is
+  // drawn again. Three scenes, each through many redraws: a loaded packing sheared fast, dry
+  // and wet (bridges held at a distance), where the grains' own motion expires the list; and a
+  // gas at rest compressed affinely, where only the cell's deformation does.
+  const int steps = 3000;
+  for (int wet = 0; wet < 2; ++wet)
+    {
+      PeriodicCell base = loaded_packing();
+      if (wet)
+        {
+          base.material.tangential_law       = TangentialLaw::viscous_coulomb;
+          base.material.tangential_viscosity = 0.5 * base.grains.min_mass() / (14.0 * base.dt);
+          base.set_water_content(0.01);
+        }
+      base.L.setZero();
+      base.L(0, 1) = 0.3 / (steps * base.dt);   // shear strain 0.3
+      base.L(1, 1) = -0.02 / (steps * base.dt); // and 2 % compression
+      const PeriodicCell run = same_at_every_margin(base, steps, wet ? "wet packing" : "dry packing");
+      EXPECT_GE(run.n_rebuilds() - base.n_rebuilds(), 2);
+      if (wet)
+        {
+          EXPECT_GT(run.n_bridges(), run.n_contacts() / 2);
+        }
+    }
+  PeriodicCell gas;
+  Random rng(11);
+  make_gas(gas, sample_diameters(SizeSpec{}, 150, rng), 2600, 0.3, rng);
+  gas.set_time_step_factor(0.1);
+  gas.initialize();
+  gas.L = Mat3::Identity() * (-0.1 / (steps * gas.dt)); // 10 % shorter in every direction
+  const PeriodicCell run = same_at_every_margin(gas, steps, "compressed gas");
+  EXPECT_GT(run.n_contacts(), 0);
+}

@@ -14,6 +14,8 @@
 //        law::viscous_friction_time_step_limit. Until 2026-12-16 it was 0.5 N s/m (3.0): the
 //        contacts of the lightest grains chattered at the Coulomb cap, and the wet figures were
 //        those of that state.
+// Each scene also times its near-pair list (PeriodicCell::near_margin_fraction, the default)
+// against the scan of its whole Verlet list, interleaved in the same process.
 // Usage: bench_dem_throughput OUT.json [sizes...]   (default sizes 1000 8000)
 #include <algorithm>
 #include <chrono>
@@ -133,7 +135,8 @@ double quantile(std::vector<double> v, double q)
   return v[static_cast<std::size_t>(q * (v.size() - 1) + 0.5)];
 }
 
-/// Cost per particle-step of `big` over `small` with the two cells interleaved finely: chunks of
+/// Cost per particle-step of `big` over `small` (or of one scene under two settings) with the
+/// two cells interleaved finely: chunks of
 /// 1000 steps of each in turn (both restarted from their warmed-up states every 10000 steps),
 /// so that both see the same state of the shared machine within a second. The rounds above
 /// alternate whole 10000-step runs, and the machine's speed changes within one of them (the
@@ -222,10 +225,23 @@ int main(int argc, char **argv)
       std::printf("%-6s %6zu %14.4g %10.2f %10.2f %8.1f %8.1f %8.1f\n", sc.wet ? "wet" : "dry", sc.n,
                   f.particle_steps_per_s, f.contacts_per_grain, f.bridges_per_grain, 100 * f.search_s / tot,
                   100 * f.forces_s / tot, 100 * f.integration_s / tot);
+      // The near-pair list (PeriodicCell::near_margin_fraction) against the scan of the whole
+      // Verlet list (a margin that keeps every pair), in the same process, bitwise the same run.
+      PeriodicCell whole_list = sc.warm;
+      whole_list.near_margin_fraction = 1e9;
+      const std::vector<double> near = interleaved_ratios(whole_list, sc.warm, 10);
+      std::printf("%-6s %6zu   near-pair list over the whole-list scan: median %.3f (10 %% to 90 %%: %.3f to %.3f)\n",
+                  sc.wet ? "wet" : "dry", sc.n, median(near), quantile(near, 0.1), quantile(near, 0.9));
       io::Json j;
       j.set("variant", sc.wet ? "wet" : "dry");
       j.set("n_grains", static_cast<long>(sc.n));
       j.set("particle_steps_per_s", f.particle_steps_per_s);
+      io::Json jn;
+      jn.set("median", median(near));
+      jn.set("q10", quantile(near, 0.1));
+      jn.set("q90", quantile(near, 0.9));
+      jn.set("chunk_pairs", static_cast<long>(near.size()));
+      j.set("near_list_cost_over_whole_list", jn);
       j.set("particle_steps_per_s_runs", f.runs);
       j.set("ns_per_particle_step", 1e9 / f.particle_steps_per_s);
       j.set("contacts_per_grain", f.contacts_per_grain);
@@ -282,6 +298,10 @@ int main(int argc, char **argv)
   out.set("cost_per_particle_step_ratio_note",
           "median: of the 5 rounds' ratios; interleaved: median and 10-90 % range of 20 pairs of "
           "1000-step chunks run in turn (the tighter measurement)");
+  out.set("near_list_note",
+          "near_list_cost_over_whole_list: time per step with the near-pair list (margin 0.1 skin, "
+          "the default) over the same cell scanning its whole Verlet list each step, 10 pairs of "
+          "interleaved 1000-step chunks; the two runs are the same bit for bit");
   out.set("targets", "1000 grains: dry >= 1.5e7, wet >= 1e7 particle-steps/s; no worse per grain at 8000");
   out.set("results", rows);
   io::write_file_atomically(argv[1], out.str() + "\n");

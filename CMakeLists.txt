@@ -31,15 +31,6 @@ if(MENISCUS_NATIVE AND NOT MENISCUS_SANITIZE)
 endif()
 add_compile_options(-Wall -Wextra)
 
-# The revision goes into summary.json so that every result can be traced to its code.
-execute_process(COMMAND git describe --always --dirty
-                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE MENISCUS_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT MENISCUS_GIT_REVISION)
-  set(MENISCUS_GIT_REVISION "unknown")
-endif()
-
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_subdirectory(dem)

@@ -15,7 +15,15 @@ add_executable(meniscus
   app/shear_box_command.cc)
 target_include_directories(meniscus PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(meniscus coupling dem fem)
-target_compile_definitions(meniscus PRIVATE
-  MENISCUS_VERSION="${PROJECT_VERSION}"
-  MENISCUS_GIT_REVISION="${MENISCUS_GIT_REVISION}")
+target_compile_definitions(meniscus PRIVATE MENISCUS_VERSION="${PROJECT_VERSION}")
+# The revision goes into --version and every summary.json, so that each result can be traced
+# to its code; it is taken at every build (cmake/git_revision.cmake), not at configure time.
+set(meniscus_revision_source ${CMAKE_CURRENT_BINARY_DIR}/generated/git_revision.cc)
+add_custom_target(meniscus_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUTPUT=${meniscus_revision_source}
+          -P ${PROJECT_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${meniscus_revision_source}
+  COMMENT "git revision of the checkout")
+target_sources(meniscus PRIVATE ${meniscus_revision_source})
+add_dependencies(meniscus meniscus_git_revision)
 deal_ii_setup_target(meniscus)

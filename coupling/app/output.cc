@@ -10,14 +10,10 @@
 #ifndef MENISCUS_VERSION
 #  define MENISCUS_VERSION "unknown"
 #endif
-#ifndef MENISCUS_GIT_REVISION
-#  define MENISCUS_GIT_REVISION "unknown"
-#endif
 
 namespace meniscus::app
 {
 std::string version_string() { return MENISCUS_VERSION; }
-std::string git_revision() { return MENISCUS_GIT_REVISION; }
 
 void declare(dealii::ParameterHandler &prm, const std::string &name, const std::string &default_value,
              const dealii::Patterns::PatternBase &pattern, const std::string &documentation)

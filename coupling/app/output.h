@@ -26,5 +26,6 @@ void write_summary(const std::string &dir, const std::string &command,
                    const io::Json &results);
 
 std::string version_string();
+/// `git describe --always --dirty` of the checkout at the last build ("unknown" outside git).
 std::string git_revision();
 } // namespace meniscus::app

@@ -18,6 +18,11 @@ p() { printf '%b' "$2" > "$work/$1"; echo "$work/$1"; }
 
 expect 0 "rve" -- "$meniscus" --help
 expect 0 "meniscus [0-9]" -- "$meniscus" --version
+# The revision in --version and summary.json is the checkout's at the last build
+# (cmake/git_revision.cmake): a configure-time one went stale after later commits.
+if rev=$(git -C "$(dirname "$0")" describe --always --dirty 2>/dev/null); then
+  expect 0 "^meniscus [0-9.]+ \($rev\)$" -- "$meniscus" --version
+fi
 expect 2 "known commands: rve" -- "$meniscus" nosuchcommand x.prm
 expect 0 "number of grains" -- "$meniscus" rve --print-parameters
 expect 0 "Allowed: " -- "$meniscus" rve --print-parameters

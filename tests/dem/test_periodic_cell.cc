@@ -209,9 +209,12 @@ PeriodicCell same_at_every_margin(const PeriodicCell &base, int steps, const std
 TEST(PeriodicCell, NearListMarginChangesNoResult)
 {
   // The near-pair list only spares the contact test of pairs that cannot touch before it is
-  // drawn again. Three scenes, each through many redraws: a loaded packing sheared fast, dry
-  // and wet (bridges held at a distance), where the grains' own motion expires the list; and a
-  // gas at rest compressed affinely, where only the cell's deformation does.
+  // drawn again. Four scenes, each through many redraws: a loaded packing sheared fast, dry
+  // and wet (bridges held at a distance); the dry packing at a fixed cell, its grains sent
+  // off at random, where only the grains' own motion expires the list; and a gas at rest
+  // compressed affinely, where only the cell's deformation does until grains touch. Measured:
+  // without the displacement term of the expiry bound all four scenes differ, without the
+  // affine term the gas does.
   const int steps = 3000;
   for (int wet = 0; wet < 2; ++wet)
     {
@@ -232,6 +235,16 @@ TEST(PeriodicCell, NearListMarginChangesNoResult)
           EXPECT_GT(run.n_bridges(), run.n_contacts() / 2);
         }
     }
+  {
+    PeriodicCell shaken = loaded_packing();
+    shaken.L.setZero();
+    Random       kick(3);
+    const double speed = 0.1 * 1.5e-3 / (steps * shaken.dt); // about 0.1 <D> in the run
+    for (auto &v : shaken.grains.v)
+      v = speed * Vec3(kick.normal(), kick.normal(), kick.normal());
+    const PeriodicCell run = same_at_every_margin(shaken, steps, "shaken packing");
+    EXPECT_GT(run.n_contacts(), 0);
+  }
   PeriodicCell gas;
   Random rng(11);
   make_gas(gas, sample_diameters(SizeSpec{}, 150, rng), 2600, 0.3, rng);

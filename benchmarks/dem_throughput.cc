@@ -299,9 +299,10 @@ int main(int argc, char **argv)
           "median: of the 5 rounds' ratios; interleaved: median and 10-90 % range of 20 pairs of "
           "1000-step chunks run in turn (the tighter measurement)");
   out.set("near_list_note",
-          "near_list_cost_over_whole_list: time per step with the near-pair list (margin 0.1 skin, "
-          "the default) over the same cell scanning its whole Verlet list each step, 10 pairs of "
-          "interleaved 1000-step chunks; the two runs are the same bit for bit");
+          "near_list_cost_over_whole_list: time per step with the near-pair list (margin " +
+            std::to_string(PeriodicCell{}.near_margin_fraction) +
+            " skin, the default) over the same cell scanning its whole Verlet list each step, 10 "
+            "pairs of interleaved 1000-step chunks; the two runs are the same bit for bit");
   out.set("targets", "1000 grains: dry >= 1.5e7, wet >= 1e7 particle-steps/s; no worse per grain at 8000");
   out.set("results", rows);
   io::write_file_atomically(argv[1], out.str() + "\n");

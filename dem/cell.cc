@@ -305,11 +305,7 @@ void PeriodicCell::compute_forces()
   Grains &g = grains;
   std::fill(g.f.begin(), g.f.end(), Vec3::Zero());
   std::fill(g.t.begin(), g.t.end(), Vec3::Zero());
-  for (std::uint8_t k = 0; k < 27; ++k)
-    {
-      const auto c = shift_components(k);
-      shift_table_[k] = h.col(0) * c[0] + h.col(1) * c[1] + h.col(2) * c[2];
-    }
+  refresh_shift_table();
 
   // The spin of the cell is carried by the lattice; grains' angular velocities are fluctuations
   // about it. The relative velocity at a contact therefore sees only the stretching D of the
@@ -596,14 +592,19 @@ bool PeriodicCell::near_list_expired() const
   return 2.0 * near_disp_ + Frel.norm() * near_reach_ > 0.9 * near_margin_;
 }
 
-template <bool wet>
-void PeriodicCell::build_near_list()
+void PeriodicCell::refresh_shift_table()
 {
   for (std::uint8_t k = 0; k < 27; ++k)
     {
       const auto c = shift_components(k);
       shift_table_[k] = h.col(0) * c[0] + h.col(1) * c[1] + h.col(2) * c[2];
     }
+}
+
+template <bool wet>
+void PeriodicCell::build_near_list()
+{
+  // shift_table_ is current: compute_forces, the only caller, has just refreshed it.
   const double *x = grains.x.data()->data(), *r = grains.r.data();
   near_margin_ = near_margin_fraction * skin_;
   near_reach_  = 0.0;

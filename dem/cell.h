@@ -213,8 +213,9 @@ public:
   /// contact only the list pairs that were within this margin of contact (or bridged) when the
   /// near list was last drawn, and the list is drawn again before an excluded pair could have
   /// closed that margin (the skin's own argument, one level down). About half of a Verlet list
-  /// is not in contact; this halves the per-step scan without changing which pairs interact,
-  /// so results are the same bit for bit at any value >= 0 (0: drawn every step).
+  /// is not in contact, but the gaps of a jammed packing crowd near contact: at 0.25 the scan
+  /// keeps 79 % of the list on the throughput benchmark's scene. Which pairs interact does not
+  /// change, so results are the same bit for bit at any value >= 0 (0: drawn every step).
   double     near_margin_fraction = 0.25;
   /// Replication of a cell that has become too thin (a setting, not saved with the state).
   /// 0 (the default): a lattice height below the interaction cut-off (largest diameter +
@@ -329,6 +330,8 @@ private:
   void replicate_if_thin(RemapPairs &&remap_pairs);
   void update_range();
   void refresh_bridge(std::size_t p);
+  /// shift_table_ from the current h: the image shift vector h n of each of the 27 shifts.
+  void refresh_shift_table();
 
   std::vector<Pair>   pairs_;
   std::vector<std::uint32_t> active_; ///< scratch: the list pairs that interact this step

@@ -292,6 +292,9 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
         trial_alpha_ = std::clamp(measured / predicted, 0.02, 1.0);
       trial_response_.tangent *= trial_alpha_;
     }
+  // The network tangent was checked in apply_increment; the probes and the secant correction
+  // come after it, and the FE side must never see a singular or NaN operator either way.
+  dem::guard_tangent(trial_response_, settings_->homogenization.fallback_modulus);
   trial_ok_           = true;
   trial_is_committed_ = false;
   trial_approximate_  = false;

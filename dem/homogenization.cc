@@ -56,6 +56,34 @@ Mat6 isotropic_stiffness(double E, double nu)
   return C;
 }
 
+Vec6 singular_values(const Mat6 &C)
+{
+  // Square roots of the eigenvalues of C^T C, ascending: the 1e-6 ratio asked of them is 1e-12
+  // in the squares, well above the eigensolver's round-off relative to the largest.
+  const Eigen::SelfAdjointEigenSolver<Mat6> es(C.transpose() * C, Eigen::EigenvaluesOnly);
+  return es.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+}
+
+bool usable_tangent(const Mat6 &C)
+{
+  if (!C.allFinite())
+    return false;
+  const Vec6 sv = singular_values(C);
+  return sv[0] > 1e-6 * sv[5];
+}
+
+bool guard_tangent(HomogenizedResponse &r, double fallback_modulus)
+{
+  if (usable_tangent(r.tangent))
+    return false;
+  double scale = 0.0;
+  if (r.tangent.allFinite())
+    scale = singular_values(r.tangent)[5];
+  r.fallback = true;
+  r.tangent  = isotropic_stiffness(std::max(fallback_modulus, 1e-3 * scale), 0.2);
+  return true;
+}
+
 Mat6 network_stiffness(const PeriodicCell &cell)
 {
   Mat6 C = Mat6::Zero();

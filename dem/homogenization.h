@@ -73,7 +73,7 @@ struct HomogenizedResponse
 {
   Mat3         stress = Mat3::Zero();     ///< symmetrised, tension positive [Pa]
   Mat6         tangent = Mat6::Zero();    ///< d sigma / d eps in Voigt order xx yy zz yz xz xy, tensor shear strains [Pa]
-  bool         fallback = false;          ///< the network was lost: tangent is the fallback
+  bool         fallback = false;          ///< tangent is the fallback: the network was lost, or the tangent was unusable (guard_tangent)
   std::int64_t steps = 0;                 ///< DEM steps of this update (increment + relaxation)
   std::int64_t relax_steps = 0;
   bool         relaxed = true;            ///< the equilibrium criterion was met
@@ -109,4 +109,19 @@ double fabric_anisotropy(const PeriodicCell &cell);
 
 /// Isotropic elastic stiffness in the same Voigt convention [Pa].
 Mat6 isotropic_stiffness(double young, double poisson);
+
+/// Singular values of C, ascending [Pa].
+Vec6 singular_values(const Mat6 &C);
+
+/// Whether a tangent may go to the FE side: every entry finite, and not singular (its smallest
+/// singular value above 1e-6 of its largest). An indefinite symmetric part is allowed: past a
+/// peak the material softens, and the perturbation and secant tangents say so.
+bool usable_tangent(const Mat6 &C);
+
+/// The last line of every tangent kind before the FE side sees it: an unusable r.tangent (a
+/// finite-difference tangent from probes that changed nothing, a secant correction gone
+/// singular, NaN) is replaced by the fallback, isotropic with Young's modulus
+/// max(fallback_modulus, 1e-3 * largest singular value of the rejected one when finite) [Pa] and
+/// Poisson's ratio 0.2, and r.fallback is set. Returns whether it replaced the tangent.
+bool guard_tangent(HomogenizedResponse &r, double fallback_modulus);
 } // namespace meniscus::dem

@@ -152,7 +152,11 @@ void declare_dem_cells(ParameterHandler &prm)
           "Below this many contacts per grain the cell has lost its network: the fallback tangent "
           "is used and the point is flagged (field fallback_tangent) [-].");
   declare(prm, "fallback modulus", "1e4", Double(1e-300),
-          "Young's modulus of the isotropic fallback tangent [Pa] (Poisson's ratio 0.2).");
+          "Young's modulus of the isotropic fallback tangent [Pa] (Poisson's ratio 0.2). The fallback "
+          "also replaces, flagged the same way, any tangent that is not finite or is singular (smallest "
+          "singular value below 1e-6 of its largest: e.g. probes that changed nothing), whatever "
+          "'tangent' is; it then takes 1e-3 of the rejected operator's largest singular value when that "
+          "is larger.");
   declare_dem_material(prm);
   declare_dem_numerics(prm);
   declare_packing(prm);

@@ -401,6 +401,32 @@ std::size_t field(const DemMaterialPoint &mp, const std::string &name)
 }
 } // namespace
 
+TEST(DemMaterialPoint, AnUnusableTangentReachesTheFemAsTheFlaggedFallback)
+{
+  // Probes of 1e-300 strain change no bit of the cell, so the finite-difference tangent is
+  // exactly zero: singular. The FE side must get the flagged fallback instead.
+  auto s          = std::make_shared<DemPointSettings>(*settings());
+  s->tangent      = TangentKind::perturbation;
+  s->perturbation = 1e-300;
+  DemMaterialPoint mp(s, dem::testing::loaded_packing());
+  const auto r = mp.update(compression(1e-4));
+  EXPECT_TRUE(mp.last_response().fallback);
+  EXPECT_TRUE(mp.last_response().tangent.allFinite());
+  const dem::Mat6 fallback = dem::isotropic_stiffness(s->homogenization.fallback_modulus, 0.2);
+  EXPECT_EQ((mp.last_response().tangent - fallback).norm(), 0.0);
+  EXPECT_EQ(r.tangent[0][0][0][0], fallback(0, 0));
+  EXPECT_EQ(mp.field_values()[field(mp, "fallback_tangent [-]")], 1.0);
+
+  // Probes that do strain the cell give a usable tangent: no fallback.
+  auto t          = std::make_shared<DemPointSettings>(*s);
+  t->perturbation = 1e-5;
+  DemMaterialPoint probed(t, dem::testing::loaded_packing());
+  probed.update(compression(1e-4));
+  EXPECT_FALSE(probed.last_response().fallback);
+  EXPECT_TRUE(dem::usable_tangent(probed.last_response().tangent));
+}
+
+
 TEST(DemMaterialPoint, SurrogateAnswersInsideTheYieldRatioAndRunsTheDemBeyondIt)
 {
   // After one DEM step, the next step's surrogate answer is sigma_d + C_d : sym(h). The gate

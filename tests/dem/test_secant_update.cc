@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "dem/homogenization.h"
 
@@ -75,4 +76,40 @@ TEST(SecantUpdate, NoiseLevelIncrementsLeaveTheTangentAlone)
   const Vec6 ds = 0.5 * (C * e);
   EXPECT_EQ((secant_update(C, e, ds, 0.02, 1e-5) - C).norm(), 0.0);
   EXPECT_GT((secant_update(C, e, ds, 0.02, 1e-7) - C).norm(), 0.0);
+}
+
+// The guard every tangent kind passes before the FE side sees it.
+TEST(TangentGuard, KeepsSofteningAndReplacesSingularOrNanOperators)
+{
+  // A softening operator (indefinite symmetric part) is a material answer, not an error.
+  HomogenizedResponse soft;
+  soft.tangent       = spd_stiffness();
+  soft.tangent(1, 1) = -0.3 * soft.tangent(1, 1);
+  const Mat6 kept    = soft.tangent;
+  EXPECT_FALSE(guard_tangent(soft, 1e4));
+  EXPECT_FALSE(soft.fallback);
+  EXPECT_EQ((soft.tangent - kept).norm(), 0.0);
+
+  // Singular: what probes that change nothing give (a zero matrix), and a rank-deficient one.
+  const double E = 1e4, nu = 0.2;
+  HomogenizedResponse zero;
+  EXPECT_TRUE(guard_tangent(zero, E));
+  EXPECT_TRUE(zero.fallback);
+  EXPECT_EQ((zero.tangent - isotropic_stiffness(E, nu)).norm(), 0.0);
+  HomogenizedResponse deficient;
+  deficient.tangent = spd_stiffness();
+  deficient.tangent.row(4) = deficient.tangent.row(3); // two equal rows: rank 5
+  EXPECT_TRUE(guard_tangent(deficient, E));
+  // The fallback keeps the rejected operator's order of magnitude (1e-3 of its largest
+  // singular value, here above the floor E).
+  const double largest = singular_values(spd_stiffness())[5];
+  EXPECT_GT(deficient.tangent(0, 0), isotropic_stiffness(E, nu)(0, 0));
+  EXPECT_LT(deficient.tangent(0, 0), isotropic_stiffness(2e-3 * largest, nu)(0, 0));
+
+  HomogenizedResponse nan;
+  nan.tangent       = spd_stiffness();
+  nan.tangent(2, 3) = std::nan("");
+  EXPECT_TRUE(guard_tangent(nan, E));
+  EXPECT_TRUE(nan.tangent.allFinite());
+  EXPECT_EQ((nan.tangent - isotropic_stiffness(E, nu)).norm(), 0.0);
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "dem/packing.h"
+#include "dem/vtk.h"
 #include "fem/materials.h"
 
 namespace meniscus::coupling
@@ -476,7 +477,7 @@ double DemMaterialPoint::cost() const
 std::vector<std::string> DemMaterialPoint::field_names() const
 {
   return {"solid_fraction [-]", "coordination [-]", "liquid_bonds_per_grain [-]", "n_bridges [-]",
-          "capillary_share_of_p [-]", "fabric_anisotropy [-]", "dem_steps [-]", "update_wall_time [s]",
+          "capillary_share_of_p [-]", "fabric_anisotropy [-]", "dem_steps [-]", "relax_steps [-]", "update_wall_time [s]",
           "fallback_tangent [-]", "dem_runs [-]", "reused_answers [-]", "tangent_answers [-]",
           "step_dem_wall_time [s]", "water_content [-]", "skipped_steps [-]", "tangent_error_indicator [-]",
           "grains [-]", "mobilised_strength [-]", "ran_dem [-]"};
@@ -493,7 +494,7 @@ std::vector<double> DemMaterialPoint::fields_of(const dem::PeriodicCell &c, cons
   const double p = dem::mean_pressure(c.stress());
   return {c.solid_fraction(), 2.0 * c.n_contacts() / n, 2.0 * c.n_bridges() / n, double(c.n_bridges()),
           std::abs(p) > 0 ? dem::mean_pressure(c.stress_capillary()) / p : 0.0, dem::fabric_anisotropy(c),
-          double(r.steps), wall, r.fallback ? 1.0 : 0.0, n_dem_runs_, n_reused_, n_tangent_answers_,
+          double(r.steps), double(r.relax_steps), wall, r.fallback ? 1.0 : 0.0, n_dem_runs_, n_reused_, n_tangent_answers_,
           committed_cost_, c.water.content, n_skipped_steps_,
           std::isfinite(indicator_) ? indicator_ : -1.0, n, mobilised, ran_dem ? 1.0 : 0.0};
 }
@@ -510,5 +511,20 @@ std::vector<double> DemMaterialPoint::field_values() const
 std::unique_ptr<fem::MaterialPoint> DemMaterialPoint::clone() const
 {
   return std::make_unique<DemMaterialPoint>(*this);
+}
+
+bool DemMaterialPoint::write_snapshot(const std::string &prefix, const std::string &suffix,
+                                      const std::array<double, 3> &position) const
+{
+  const dem::PeriodicCell &cell = committed_cell();
+  dem::Vec3 centroid = dem::Vec3::Zero();
+  for (const auto &x : cell.grains.x)
+    centroid += x;
+  if (!cell.grains.x.empty())
+    centroid /= static_cast<double>(cell.grains.x.size());
+  const dem::Vec3 offset = dem::Vec3(position[0], position[1], position[2]) - centroid;
+  dem::write_grains_vtu(cell, prefix + "grains" + suffix, offset);
+  dem::write_network_vtu(cell, prefix + "network" + suffix, offset);
+  return true;
 }
 } // namespace meniscus::coupling

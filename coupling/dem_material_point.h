@@ -119,6 +119,10 @@ public:
   std::vector<std::string> field_names() const override;
   std::vector<double> field_values() const override;
   std::unique_ptr<fem::MaterialPoint> clone() const override;
+  /// The committed cell's grains (prefix + "grains" + suffix) and contact and bridge network
+  /// (prefix + "network" + suffix) as VTU, its grains' centroid moved to `position` [m].
+  bool write_snapshot(const std::string &prefix, const std::string &suffix,
+                      const std::array<double, 3> &position) const override;
 
   const dem::PeriodicCell &committed_cell() const { return committed_; }
   /// The cell of the last DEM run of this step (meaningful after an update that ran the DEM).

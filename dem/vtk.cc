@@ -27,7 +27,7 @@ void array(std::ostringstream &os, const char *name, int n_comp, std::size_t n, 
 }
 } // namespace
 
-void write_grains_vtu(const PeriodicCell &cell, const std::string &path)
+void write_grains_vtu(const PeriodicCell &cell, const std::string &path, const Vec3 &offset)
 {
   const Grains &g = cell.grains;
   const std::size_t n = g.size();
@@ -35,7 +35,10 @@ void write_grains_vtu(const PeriodicCell &cell, const std::string &path)
   os.precision(9);
   header(os, n, n);
   os << "<Points>\n";
-  array(os, "position", 3, n, [&](auto &o, std::size_t i) { o << g.x[i][0] << ' ' << g.x[i][1] << ' ' << g.x[i][2]; });
+  array(os, "position", 3, n, [&](auto &o, std::size_t i) {
+    const Vec3 x = g.x[i] + offset;
+    o << x[0] << ' ' << x[1] << ' ' << x[2];
+  });
   os << "</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
   for (std::size_t i = 0; i < n; ++i)
     os << i << '\n';
@@ -53,7 +56,7 @@ void write_grains_vtu(const PeriodicCell &cell, const std::string &path)
   write_file_atomically(path, os.str());
 }
 
-void write_network_vtu(const PeriodicCell &cell, const std::string &path)
+void write_network_vtu(const PeriodicCell &cell, const std::string &path, const Vec3 &offset)
 {
   const Grains &g = cell.grains;
   std::vector<std::size_t> active;
@@ -67,7 +70,7 @@ void write_network_vtu(const PeriodicCell &cell, const std::string &path)
   os << "<Points>\n";
   array(os, "position", 3, 2 * m, [&](auto &o, std::size_t k) {
     const Pair &P = cell.pairs()[active[k / 2]];
-    const Vec3  x = k % 2 ? Vec3(g.x[P.i] + cell.branch(P)) : g.x[P.i];
+    const Vec3  x = (k % 2 ? Vec3(g.x[P.i] + cell.branch(P)) : g.x[P.i]) + offset;
     o << x[0] << ' ' << x[1] << ' ' << x[2];
   });
   os << "</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";

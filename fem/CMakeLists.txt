@@ -7,6 +7,7 @@ add_library(fem STATIC
   materials.cc
   quasi_static_problem_2d.cc
   quasi_static_problem_3d.cc
+  quasi_static_problem_output.cc
   boundary_problems.cc)
 target_include_directories(fem PUBLIC ${PROJECT_SOURCE_DIR})
 deal_ii_setup_target(fem)

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <array>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -95,6 +96,16 @@ public:
   virtual std::vector<std::string> field_names() const = 0;
   /// Values of those fields in the latest state.
   virtual std::vector<double> field_values() const = 0;
+
+  /// Writes files that show the committed internal state of this point (a DEM cell: its grains
+  /// and its contact and bridge network), placed at `position` [m] so that they open next to
+  /// the mesh, each named prefix + <what> + suffix. Returns whether the material has such a
+  /// state; closed-form laws have none and write nothing (default).
+  virtual bool write_snapshot(const std::string & /*prefix*/, const std::string & /*suffix*/,
+                              const std::array<double, 3> & /*position*/) const
+  {
+    return false;
+  }
 
   /// A fresh copy (same parameters and state).
   virtual std::unique_ptr<MaterialPoint> clone() const = 0;

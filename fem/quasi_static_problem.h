@@ -32,6 +32,7 @@
 #include <deal.II/lac/trilinos_sparse_matrix.h>
 #include <deal.II/lac/trilinos_vector.h>
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <stdexcept>
@@ -191,6 +192,15 @@ struct OutputSettings
   unsigned int interval  = 0;        ///< VTU every n converged steps, 0: final state only
   bool         write_vtu = true;
   bool         verbose   = true;     ///< per-step lines on rank 0
+  /// With every mesh VTU, a VTU of the quadrature points (<base_name>_gauss_points_NNNNN),
+  /// each a vertex with its own stress, strain and material fields (the mesh carries their
+  /// cell averages).
+  bool         gauss_points = true;
+  /// Points [m] whose nearest quadrature point writes a snapshot of its material's internal
+  /// state (MaterialPoint::write_snapshot) at each of snapshot_steps (converged load steps
+  /// counted from the start of the run, restarts included; 0: the initial state).
+  std::vector<std::array<double, 3>> snapshot_points;
+  std::vector<unsigned int>          snapshot_steps;
 };
 
 struct RunResult
@@ -282,8 +292,14 @@ public:
   /// Error of the displacement against an exact field, L2 [m] and H1 seminorm [-].
   std::pair<double, double> displacement_error(const std::function<Tensor<1, dim>(const Point<dim> &)> &exact) const;
   double displacement_l2_norm() const;
-  /// Writes VTU (PVTU if parallel) of the committed state and adds it to the PVD record.
+  /// Writes VTU (PVTU if parallel) of the committed state and adds it to the PVD record (and
+  /// the quadrature points' VTU, OutputSettings::gauss_points).
   void write_output(unsigned int step);
+  void write_gauss_points(unsigned int step);
+  /// The snapshots of OutputSettings::snapshot_points if `step` is one of its snapshot_steps.
+  void write_snapshots(unsigned int step);
+  /// MaterialPoint::field_names() of the problem's material (empty on a rank without cells).
+  std::vector<std::string> material_field_names() const;
   /// Packs the committed state of every material point of a locally owned cell.
   void pack_cell_state(const typename dealii::Triangulation<dim>::cell_iterator &cell,
                        std::vector<char> &buffer) const;
@@ -400,7 +416,7 @@ private:
   dealii::TrilinosWrappers::MPI::Vector             solution_, increment_; // ghosted
   dealii::CellDataStorage<typename dealii::Triangulation<dim>::cell_iterator, QuadraturePointData> qp_data_;
   std::map<std::pair<boundary_id, unsigned int>, dealii::IndexSet> boundary_dofs_;
-  std::vector<std::pair<double, std::string>>       pvd_records_;
+  std::vector<std::pair<double, std::string>>       pvd_records_, gauss_pvd_records_;
   std::vector<std::vector<double>>                  residual_history_;
   std::vector<double>                               current_residuals_;
   std::map<dealii::types::global_dof_index, double> activation_offsets_;

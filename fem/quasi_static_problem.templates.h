@@ -21,7 +21,6 @@
 #include <deal.II/lac/trilinos_precondition.h>
 #include <deal.II/lac/trilinos_solver.h>
 #include <deal.II/lac/trilinos_sparsity_pattern.h>
-#include <deal.II/numerics/data_out.h>
 #include <deal.II/numerics/vector_tools.h>
 
 #include <algorithm>
@@ -61,11 +60,6 @@ private:
   double                            t_;
 };
 
-inline std::string vtk_name(const std::string &s)
-{
-  // Units live in the documentation; VTK names stay plain identifiers.
-  return s.substr(0, s.find(' '));
-}
 } // namespace internal
 
 template <int dim>
@@ -855,6 +849,8 @@ RunResult QuasiStaticProblem<dim>::run()
   double       dt          = stepping_.initial_step;
   unsigned int last_output = static_cast<unsigned int>(-1);
   const double t_end       = problem_.end_time;
+  if (steps_done_ == 0)
+    write_snapshots(0);
   while (time_ < t_end * (1 - 1e-12))
     {
       double t_new = std::min(time_ + dt, t_end);
@@ -876,6 +872,7 @@ RunResult QuasiStaticProblem<dim>::run()
           result.newton_iterations += its;
           if (on_step)
             on_step(time_);
+          write_snapshots(steps_done_);
           if (output_.interval > 0 && result.steps % output_.interval == 0 && !output_.directory.empty())
             {
               write_output(result.steps);
@@ -1039,103 +1036,6 @@ QuasiStaticProblem<dim>::displacement_error(const std::function<Tensor<1, dim>(c
       }
   return {std::sqrt(dealii::Utilities::MPI::sum(l2, communicator_)),
           std::sqrt(dealii::Utilities::MPI::sum(h1, communicator_))};
-}
-
-template <int dim>
-void QuasiStaticProblem<dim>::write_output(unsigned int step)
-{
-  dealii::TimerOutput::Scope scope(timer_, "output");
-  using namespace dealii;
-  DataOut<dim> data_out;
-  data_out.attach_dof_handler(dof_handler_);
-  std::vector<DataComponentInterpretation::DataComponentInterpretation> interpretation(
-    dim, DataComponentInterpretation::component_is_part_of_vector);
-  data_out.add_data_vector(solution_, std::vector<std::string>(dim, "displacement_m"),
-                           DataOut<dim>::type_dof_data, interpretation);
-
-  // Cell averages over the quadrature points; stress tension positive [Pa], strain [-].
-  const unsigned int n_cells = triangulation_.n_active_cells();
-  const char *names[6] = {"xx", "yy", "zz", "xy", "xz", "yz"};
-  const unsigned int idx[6][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}};
-  const unsigned int n_comp = dim == 2 ? 4 : 6;
-  std::vector<std::string> field_names;
-  for (const auto &cell : triangulation_.active_cell_iterators())
-    if (cell->is_locally_owned())
-      {
-        field_names = qp_data_.get_data(cell)[0]->material->field_names();
-        break;
-      }
-  std::vector<Vector<float>> stress(n_comp, Vector<float>(n_cells)), strain(n_comp, Vector<float>(n_cells)),
-    fields(field_names.size(), Vector<float>(n_cells));
-  Vector<float> rank(n_cells);
-  for (const auto &cell : triangulation_.active_cell_iterators())
-    if (cell->is_locally_owned())
-      {
-        const auto   data = qp_data_.get_data(cell);
-        const auto   k    = cell->active_cell_index();
-        const double w    = 1.0 / data.size();
-        for (const auto &d : data)
-          {
-            const auto s = d->material->stress();
-            for (unsigned int c = 0; c < n_comp; ++c)
-              {
-                stress[c][k] += w * s[idx[c][0]][idx[c][1]];
-                strain[c][k] += w * d->committed_strain[idx[c][0]][idx[c][1]];
-              }
-            const auto v = d->material->field_values();
-            for (unsigned int f = 0; f < fields.size() && f < v.size(); ++f)
-              fields[f][k] += w * v[f];
-          }
-        rank[k] = Utilities::MPI::this_mpi_process(communicator_);
-      }
-  for (unsigned int c = 0; c < n_comp; ++c)
-    {
-      data_out.add_data_vector(stress[c], std::string("stress_") + names[c] + "_Pa_tension_positive",
-                               DataOut<dim>::type_cell_data);
-      data_out.add_data_vector(strain[c], std::string("strain_") + names[c], DataOut<dim>::type_cell_data);
-    }
-  for (unsigned int f = 0; f < fields.size(); ++f)
-    data_out.add_data_vector(fields[f], internal::vtk_name(field_names[f]), DataOut<dim>::type_cell_data);
-  data_out.add_data_vector(rank, "mpi_rank", DataOut<dim>::type_cell_data);
-  data_out.build_patches(fe_.degree);
-
-  const unsigned int n_ranks = Utilities::MPI::n_mpi_processes(communicator_);
-  const unsigned int me      = Utilities::MPI::this_mpi_process(communicator_);
-  const std::string  stem    = output_.base_name + "_" + Utilities::int_to_string(step, 5);
-  const std::string  piece   = n_ranks == 1 ? stem + ".vtu" : stem + "." + Utilities::int_to_string(me, 4) + ".vtu";
-  {
-    const std::string path = output_.directory + "/" + piece;
-    const std::string tmp  = path + ".tmp";
-    std::ofstream     out(tmp);
-    data_out.write_vtu(out);
-    out.close();
-    if (!out)
-      throw std::runtime_error("cannot write " + tmp);
-    commit_file(tmp, path);
-  }
-  std::string record = piece;
-  if (n_ranks > 1)
-    {
-      record = stem + ".pvtu";
-      if (me == 0)
-        {
-          std::vector<std::string> pieces;
-          for (unsigned int r = 0; r < n_ranks; ++r)
-            pieces.push_back(stem + "." + Utilities::int_to_string(r, 4) + ".vtu");
-          std::ostringstream os;
-          data_out.write_pvtu_record(os, pieces);
-          write_file_atomically(output_.directory + "/" + record, os.str());
-        }
-    }
-  pvd_records_.emplace_back(time_, record);
-  if (me == 0)
-    {
-      std::ostringstream os;
-      DataOutBase::write_pvd_record(os, pvd_records_);
-      write_file_atomically(output_.directory + "/" + output_.base_name + ".pvd", os.str());
-    }
-  // Every rank's piece exists before anyone goes on (the PVTU must not point to missing files).
-  MPI_Barrier(communicator_);
 }
 
 template <int dim>

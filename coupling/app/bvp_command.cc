@@ -3,6 +3,7 @@
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -340,6 +341,60 @@ struct SolverSection
   fem::LoadStepping         stepping;
   fem::LinearSolverSettings linear;
   fem::OutputSettings       output;
+  std::vector<std::vector<double>> snapshot_points; ///< as written; checked against dim later [m]
+
+  /// 'x, y; x, y' into points; a bad number names the entry and the value.
+  static std::vector<std::vector<double>> parse_points(const std::string &text, const std::string &entry)
+  {
+    std::vector<std::vector<double>> points;
+    for (const auto &item : dealii::Utilities::split_string_list(text, ';'))
+      {
+        std::vector<double> x;
+        for (const auto &c : dealii::Utilities::split_string_list(item, ','))
+          {
+            std::size_t used = 0;
+            double      v    = 0.0;
+            try
+              {
+                v = std::stod(c, &used);
+              }
+            catch (const std::exception &)
+              {
+                used = 0;
+              }
+            if (used != c.size() || !std::isfinite(v))
+              throw dem::InputError("subsection 'Output': " + entry + " = '" + text + "': '" + c +
+                                    "' is not a finite number; allowed: points written 'x, y; x, y' [m]");
+            x.push_back(v);
+          }
+        points.push_back(std::move(x));
+      }
+    return points;
+  }
+
+
+  /// The snapshot points as the problem's points, checked against its dimension and material
+  /// (before any DEM cell is prepared: a refusal is immediate).
+  void set_snapshot_points(unsigned int dim, const std::string &material)
+  {
+    for (const auto &x : snapshot_points)
+      {
+        if (x.size() != dim)
+          throw dem::InputError("subsection 'Output': snapshot points: a point with " + std::to_string(x.size()) +
+                                " coordinates in a " + std::to_string(dim) + "D problem; allowed: " +
+                                std::to_string(dim) + " per point");
+        std::array<double, 3> p{{0.0, 0.0, 0.0}};
+        std::copy(x.begin(), x.end(), p.begin());
+        output.snapshot_points.push_back(p);
+      }
+    if (!output.snapshot_points.empty() && material != "dem")
+      throw dem::InputError("subsection 'Output': snapshot points are given with material = " + material +
+                            "; allowed: only with material = dem (a closed-form law has no internal state "
+                            "to show)");
+    if (!output.snapshot_points.empty() && !output.write_vtu)
+      throw dem::InputError("subsection 'Output': snapshot points are given with write vtu = false; allowed: "
+                            "write vtu = true (snapshots are VTU files)");
+  }
 
   static void declare(ParameterHandler &prm)
   {
@@ -407,6 +462,22 @@ struct SolverSection
     app::declare(prm, "write vtu", "true", Bool(), "Write VTU/PVTU files and the PVD record.");
     app::declare(prm, "base name", "solution", Anything(), "Stem of the VTU/PVD file names.");
     app::declare(prm, "verbose", "true", Bool(), "Newton residuals of every step on stdout (rank 0).");
+    app::declare(prm, "gauss point vtu", "true", Bool(),
+                 "With every VTU of the mesh (whose stress, strain and material fields are the averages "
+                 "over each element's quadrature points), write <base name>_gauss_points_NNNNN.vtu "
+                 "(PVTU under MPI; series <base name>_gauss_points.pvd): every quadrature point as a "
+                 "vertex at its reference position, with the displacement there, its own stress "
+                 "(tension positive) [Pa], strain [-], material fields, rank, cell index and point index.");
+    app::declare(prm, "snapshot points", "", Anything(),
+                 "material = dem: points [m], written 'x, y; x, y' (x, y, z in 3D), whose nearest "
+                 "quadrature point writes its committed DEM cell at each of 'snapshot steps': "
+                 "snapshot_KK_grains_NNNNN.vtu (grains: radius [m], velocity [m/s], force [N]) and "
+                 "snapshot_KK_network_NNNNN.vtu (contacts and bridges), KK the point's index in this "
+                 "list and NNNNN the step, moved so that the grains' centroid sits at that quadrature "
+                 "point (they open next to the mesh). Empty: none. Needs 'write vtu'.");
+    app::declare(prm, "snapshot steps", "", List(Integer(0)),
+                 "Converged load steps at which the 'snapshot points' are written, counted from the "
+                 "start of the run (restarts continue the count); 0: the initial state [-].");
     prm.leave_subsection();
   }
   void parse(ParameterHandler &prm)
@@ -457,6 +528,14 @@ struct SolverSection
     output.write_vtu = prm.get_bool("write vtu");
     output.base_name = prm.get("base name");
     output.verbose   = prm.get_bool("verbose");
+    output.gauss_points = prm.get_bool("gauss point vtu");
+    snapshot_points     = parse_points(prm.get("snapshot points"), "snapshot points");
+    for (const auto &v : dealii::Utilities::split_string_list(prm.get("snapshot steps")))
+      output.snapshot_steps.push_back(static_cast<unsigned int>(dealii::Utilities::string_to_int(v)));
+    if (!snapshot_points.empty() && output.snapshot_steps.empty())
+      throw dem::InputError("subsection 'Output': snapshot points = '" + prm.get("snapshot points") +
+                            "' with no snapshot steps; allowed: a list of converged load steps (0: the "
+                            "initial state), e.g. 'snapshot steps = 0, 10, 20'");
     prm.leave_subsection();
   }
 };
@@ -1176,10 +1255,13 @@ int run(ParameterHandler &prm, const RunContext &context)
   dir = prepare_output_directory(dir);
   ProblemParameters problem;
   problem.parse(prm);
-  MaterialParameters material;
-  material.parse(prm);
   SolverSection solver;
   solver.parse(prm);
+  prm.enter_subsection("Material");
+  solver.set_snapshot_points(problem.type == "triaxial" ? 3 : 2, prm.get("material"));
+  prm.leave_subsection();
+  MaterialParameters material;
+  material.parse(prm);
   try
     {
       return problem.type == "triaxial" ? run_dim<3>(prm, dir, problem, material, solver, t0, context)

@@ -115,6 +115,11 @@ expect 2 "must start at 0:0" -- "$meniscus" bvp "$(p lp4.prm "set output directo
 expect 2 "water content = '0.01 - 0.02\\*t' evaluates to -[0-9.e-]+ at a Gauss point at t = [0-9.]+; allowed: 0 <= w <= 1" -- "$meniscus" bvp "$(p lp5.prm "set output directory = $work/lp\nsubsection Problem\n  set load program = 0:0, 1:1\nend\nsubsection Material\n  set material = dem\nend\nsubsection DEM cells\n  set water content = 0.01 - 0.02*t\n  subsection Packing\n    set number of grains = 30\n  end\nend\n")"
 # The surrogate at a yield ratio of 1 would answer on the yield surface itself.
 expect 2 "surrogate yield ratio = 1; allowed: 0 \\(off\\) or 0 < ratio < 1" -- "$meniscus" bvp "$(p surr.prm "set output directory = $work/lp\nsubsection Material\n  set material = dem\nend\nsubsection DEM cells\n  set surrogate yield ratio = 1\nend\n")"
+# Snapshot points (bvp): a bad coordinate, a point of the wrong dimension, a closed-form material.
+expect 2 "snapshot points = '0.01, abc': 'abc' is not a finite number" -- "$meniscus" bvp "$(p snap1.prm "set output directory = $work/lp\nsubsection Material\n  set material = dem\nend\nsubsection Output\n  set snapshot points = 0.01, abc\n  set snapshot steps = 1\nend\n")"
+expect 2 "snapshot points: a point with 3 coordinates in a 2D problem" -- "$meniscus" bvp "$(p snap2.prm "set output directory = $work/lp\nsubsection Material\n  set material = dem\nend\nsubsection Output\n  set snapshot points = 0.01, 0.02, 0\n  set snapshot steps = 1\nend\n")"
+expect 2 "snapshot points are given with material = drucker-prager; allowed: only with material = dem" -- "$meniscus" bvp "$(p snap3.prm "set output directory = $work/lp\nsubsection Output\n  set snapshot points = 0.01, 0.02\n  set snapshot steps = 1\nend\n")"
+expect 2 "snapshot points = '0.01, 0.02' with no snapshot steps" -- "$meniscus" bvp "$(p snap4.prm "set output directory = $work/lp\nsubsection Material\n  set material = dem\nend\nsubsection Output\n  set snapshot points = 0.01, 0.02\nend\n")"
 
 echo "$fails failure(s)"
 [ "$fails" = 0 ]

@@ -50,3 +50,7 @@ set_tests_properties(coupled_balance_repeat PROPERTIES LABELS "mpi" TIMEOUT 600)
 # A coupled problem in the cells' elastic range against the FEM with their measured tangent.
 meniscus_add_gtest(coupled_elastic_range LABELS unit SOURCES test_coupled_elastic.cc LIBS coupling)
 deal_ii_setup_target(coupled_elastic_range)
+add_test(NAME coupled_output
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_output.sh $<TARGET_FILE:meniscus>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
+set_tests_properties(coupled_output PROPERTIES LABELS "regression")

@@ -222,10 +222,21 @@ void write_sphere_list(const PeriodicCell &cell, const std::string &path)
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b)
       os << ' ' << cell.h(a, b);
-  os << "\n# x y z r [m]\n";
-  for (std::size_t i = 0; i < cell.grains.size(); ++i)
-    os << cell.grains.x[i][0] << ' ' << cell.grains.x[i][1] << ' ' << cell.grains.x[i][2] << ' '
-       << cell.grains.r[i] << '\n';
+  // A fifth column only when some grain's density differs from the material's: lists of one
+  // density stay the plain 'x y z r' other codes read.
+  const Grains &g = cell.grains;
+  const auto density_of = [&g](std::size_t i) { return g.m[i] / (4.0 / 3.0 * law::pi * g.r[i] * g.r[i] * g.r[i]); };
+  bool own_densities = false;
+  for (std::size_t i = 0; i < g.size(); ++i)
+    own_densities |= std::abs(density_of(i) - cell.material.density) > 1e-12 * cell.material.density;
+  os << (own_densities ? "\n# x y z r [m] rho [kg/m^3]\n" : "\n# x y z r [m]\n");
+  for (std::size_t i = 0; i < g.size(); ++i)
+    {
+      os << g.x[i][0] << ' ' << g.x[i][1] << ' ' << g.x[i][2] << ' ' << g.r[i];
+      if (own_densities)
+        os << ' ' << density_of(i);
+      os << '\n';
+    }
   io::write_file_atomically(path, os.str());
 }
 
@@ -242,7 +253,7 @@ void read_sphere_list(PeriodicCell &cell, std::istream &is, const std::string &p
   auto where = [&](int lineno) { return "sphere list '" + path + "', line " + std::to_string(lineno) + ": "; };
   Grains g;
   Mat3   h = Mat3::Zero();
-  bool   have_cell = false;
+  bool   have_cell = false, own_densities = false;
   Vec3   lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
   std::string line;
   int lineno = 0;
@@ -273,18 +284,24 @@ void read_sphere_list(PeriodicCell &cell, std::istream &is, const std::string &p
       const auto v = numbers_of_line(line, "sphere list", path, lineno);
       if (v.empty())
         continue;
-      if (v.size() != 4)
-        throw InputError(where(lineno) + std::to_string(v.size()) + " numbers, expected 4: 'x y z r' [m]");
+      if (v.size() != 4 && v.size() != 5)
+        throw InputError(where(lineno) + std::to_string(v.size()) +
+                         " numbers, expected 4 or 5: 'x y z r' [m] or 'x y z r rho' (rho [kg/m^3])");
       const Vec3   x(v[0], v[1], v[2]);
       const double r = v[3];
       if (!(r > 0.0))
         throw InputError(where(lineno) + "radius r = " + std::to_string(r) + " m is not allowed (must be > 0 m)");
-      g.add(x, r, density);
+      const double rho = v.size() == 5 ? v[4] : density;
+      if (!(rho > 0.0))
+        throw InputError(where(lineno) + "density rho = " + std::to_string(rho) +
+                         " kg/m^3 is not allowed (must be > 0 kg/m^3)");
+      own_densities |= v.size() == 5;
+      g.add(x, r, rho);
       // A radius so small or so large that mass or inertia leave the range of doubles would
       // turn the first force into inf or NaN.
       if (!std::isfinite(g.inv_m.back()) || !std::isfinite(g.inv_inertia.back()) || !(g.inv_inertia.back() > 0.0))
         throw InputError(where(lineno) + "radius r = " + std::to_string(r) +
-                         " m gives a mass that is not a finite positive number at density " + std::to_string(density) +
+                         " m gives a mass that is not a finite positive number at density " + std::to_string(rho) +
                          " kg/m^3");
       lo = lo.cwiseMin(x - Vec3::Constant(r));
       hi = hi.cwiseMax(x + Vec3::Constant(r));
@@ -335,6 +352,22 @@ void read_sphere_list(PeriodicCell &cell, std::istream &is, const std::string &p
     }
   cell.grains = std::move(g);
   cell.h      = h;
+  // Per-grain densities: the material's density becomes their mean over the solid, sum m / sum V,
+  // which is what the water content (mass of water over mass of grains) and the inertial
+  // number take. Without a fifth column it stays as given, so nothing changes for such lists.
+  if (own_densities)
+    cell.material.density = mean_solid_density(cell.grains);
+}
+
+double mean_solid_density(const Grains &g)
+{
+  double mass = 0.0, volume = 0.0;
+  for (std::size_t i = 0; i < g.size(); ++i)
+    {
+      mass += g.m[i];
+      volume += 4.0 / 3.0 * law::pi * g.r[i] * g.r[i] * g.r[i];
+    }
+  return mass / volume;
 }
 
 double mean_diameter(const Grains &g)

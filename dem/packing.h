@@ -48,14 +48,20 @@ void make_gas(PeriodicCell &cell, const std::vector<double> &diameters, double d
               double phi0, Random &rng);
 
 /// Plain sphere list "x y z r" (SI), one sphere per line, '#' comments; the first comment line
-/// written by us holds the cell matrix. YADE and LAMMPS users exchange packings this way.
+/// written by us holds the cell matrix. YADE and LAMMPS users exchange packings this way. When
+/// some grain's density differs from the material's, each line has a fifth number, the grain's
+/// density rho [kg/m^3].
 void write_sphere_list(const PeriodicCell &cell, const std::string &path);
-/// Reads a sphere list into grains of the given density; the cell matrix comes from a
-/// "# cell h00 h01 ... h22" line or else from the bounding box. Throws InputError.
+/// Reads a sphere list into grains of the given density [kg/m^3], or of their own where a line
+/// has a fifth number; the cell matrix comes from a "# cell h00 h01 ... h22" line or else from
+/// the bounding box. With any per-grain density, cell.material.density becomes
+/// mean_solid_density() (water content and inertial number use it). Throws InputError.
 void read_sphere_list(PeriodicCell &cell, const std::string &path, double density);
 /// The same from a stream; `name` labels the messages. Every non-blank, non-comment line must
-/// be exactly 4 finite numbers with r > 0; anything else is refused with its line number.
+/// be 4 or 5 finite numbers with r > 0 and rho > 0; anything else is refused with its line number.
 void read_sphere_list(PeriodicCell &cell, std::istream &is, const std::string &name, double density);
+/// Mean density of the solid, sum m_i / sum (4/3) pi r_i^3 [kg/m^3].
+double mean_solid_density(const Grains &g);
 /// Diameters of a `list` size distribution, one per line, '#' comments; refused like above [m].
 std::vector<double> read_diameter_list(std::istream &is, const std::string &name);
 

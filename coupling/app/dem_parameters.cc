@@ -17,7 +17,10 @@ using dealii::Patterns::Selection;
 void declare_dem_material(ParameterHandler &prm)
 {
   prm.enter_subsection("Material");
-  declare(prm, "density", "2600", Double(1e-300), "Grain density rho_s [kg/m^3].");
+  declare(prm, "density", "2600", Double(1e-300),
+          "Grain density rho_s [kg/m^3]. A 'sphere file' whose lines have a fifth number gives each "
+          "grain its own density; rho_s is then their mean over the solid (sum m / sum V), used by "
+          "the water content and the inertial number.");
   declare(prm, "normal stiffness", "1e4", Double(1e-300),
                     "k_n of the linear normal spring (seed paper eq. 1) [N/m].");
   declare(prm, "restitution coefficient", "0.5", Double(1e-6, 1.0),
@@ -183,7 +186,8 @@ void declare_packing(ParameterHandler &prm)
   declare(prm, "cell file", "", FileName(),
                     "Start from a saved cell (exact state) instead of preparing one.");
   declare(prm, "sphere file", "", FileName(),
-                    "Start from an 'x y z r' sphere list (then compressed as above).");
+                    "Start from an 'x y z r' sphere list [m] (then compressed as above); a fifth number "
+                    "on a line, 'x y z r rho', is that grain's density [kg/m^3].");
   declare_relax_criterion(prm);
   prm.leave_subsection();
 }

@@ -1,8 +1,11 @@
 // Preparation reaches its targets; exact save/load/continue.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <sstream>
 
 #include "common.h"
 
@@ -93,4 +96,119 @@ TEST(Packing, BadCellFilesAreRefused)
   std::ifstream is(dir + "/full.cell");
   std::string all((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
   EXPECT_THROW(c.load(write("/cut.cell", all.substr(0, all.size() / 2))), InputError);
+}
+
+namespace
+{
+/// Kolmogorov-Smirnov distance of a sample from a continuous distribution function.
+template <class Cdf>
+double ks_distance(std::vector<double> x, Cdf cdf)
+{
+  std::sort(x.begin(), x.end());
+  const double n = static_cast<double>(x.size());
+  double       d = 0.0;
+  for (std::size_t k = 0; k < x.size(); ++k)
+    d = std::max({d, std::abs(cdf(x[k]) - k / n), std::abs(cdf(x[k]) - (k + 1) / n)});
+  return d;
+}
+
+std::vector<double> diameters(const SizeSpec &spec, std::size_t n)
+{
+  Random rng(2026);
+  return sample_diameters(spec, n, rng);
+}
+} // namespace
+
+// Each size distribution against its closed-form distribution function. The bound is the
+// Kolmogorov-Smirnov critical distance at the 0.1 % level, 1.95 / sqrt(n): a correct sampler
+// fails it once in a thousand seeds (the seed is fixed, so the test is deterministic), a
+// sampler off by a few percent in any quantile fails it always at n = 1e5.
+TEST(Packing, SizeDistributionsMatchTheirDistributionFunctions)
+{
+  const std::size_t n = 100000;
+  const double      bound = 1.95 / std::sqrt(static_cast<double>(n));
+  SizeSpec          s;
+  s.d_min = 0.8e-3;
+  s.d_max = 2.5e-3;
+
+  s.kind = SizeDistribution::uniform;
+  const auto u = diameters(s, n);
+  EXPECT_LT(ks_distance(u, [&](double d) { return (d - s.d_min) / (s.d_max - s.d_min); }), bound);
+
+  // Equal solid volume per diameter interval: pdf ∝ D^-3, F(D) = (D_min^-2 - D^-2) / (D_min^-2 - D_max^-2).
+  s.kind = SizeDistribution::uniform_volume;
+  const auto v = diameters(s, n);
+  const double a = 1 / (s.d_min * s.d_min), b = 1 / (s.d_max * s.d_max);
+  EXPECT_LT(ks_distance(v, [&](double d) { return (a - 1 / (d * d)) / (a - b); }), bound);
+  // ... hence half the solid volume in grains below the middle diameter (to 1 %: the volume
+  // fraction of n = 1e5 grains scatters by ~0.2 %).
+  double below = 0, total = 0;
+  for (double d : v)
+    {
+      total += d * d * d;
+      below += d < 0.5 * (s.d_min + s.d_max) ? d * d * d : 0.0;
+    }
+  EXPECT_NEAR(below / total, 0.5, 0.01);
+
+  // Log-normal, truncated to [d_min, d_max]: ln D is normal (ln median, sigma) conditioned on
+  // the interval.
+  s.kind   = SizeDistribution::lognormal;
+  s.median = 1.5e-3;
+  s.sigma  = 0.3;
+  const auto l = diameters(s, n);
+  const auto phi = [&](double d) { return 0.5 * std::erfc(-(std::log(d / s.median)) / (s.sigma * std::sqrt(2.0))); };
+  EXPECT_LT(ks_distance(l, [&](double d) { return (phi(d) - phi(s.d_min)) / (phi(s.d_max) - phi(s.d_min)); }), bound);
+  EXPECT_GE(*std::min_element(l.begin(), l.end()), s.d_min);
+  EXPECT_LE(*std::max_element(l.begin(), l.end()), s.d_max);
+
+  // The seed makes a packing's sizes reproducible.
+  EXPECT_EQ(diameters(s, 1000), diameters(s, 1000));
+}
+
+// A sphere list may give each grain its density (a fifth number); the cell's masses, its mean
+// solid density and its water follow, a round trip keeps them, and a bad density is refused
+// with its line.
+TEST(Packing, SphereListWithPerGrainDensities)
+{
+  const double r1 = 1e-3, r2 = 1.5e-3, rho1 = 2600, rho2 = 7800, rho_default = 2000;
+  std::istringstream list("# cell 0.01 0 0 0 0.01 0 0 0 0.01\n"
+                          "0.002 0.002 0.002 0.001 2600\n"
+                          "0.006 0.006 0.006 0.0015 7800\n"
+                          "0.002 0.007 0.004 0.001\n");
+  PeriodicCell c;
+  read_sphere_list(c, list, "test list", rho_default);
+  ASSERT_EQ(c.grains.size(), 3u);
+  const double v1 = 4.0 / 3.0 * law::pi * r1 * r1 * r1, v2 = 4.0 / 3.0 * law::pi * r2 * r2 * r2;
+  EXPECT_NEAR(c.grains.m[0], rho1 * v1, 1e-14 * rho1 * v1);
+  EXPECT_NEAR(c.grains.m[1], rho2 * v2, 1e-14 * rho2 * v2);
+  EXPECT_NEAR(c.grains.m[2], rho_default * v1, 1e-14 * rho_default * v1); // no fifth number
+  const double mean = (rho1 * v1 + rho2 * v2 + rho_default * v1) / (2 * v1 + v2);
+  EXPECT_NEAR(c.material.density, mean, 1e-12 * mean);
+
+  // w is the mass of water over the mass of the grains, whatever their densities.
+  c.initialize();
+  c.set_water_content(0.01);
+  const double m_solid = c.grains.m[0] + c.grains.m[1] + c.grains.m[2];
+  EXPECT_NEAR(c.water.total, 0.01 * m_solid / c.material.water_density, 1e-12 * c.water.total);
+
+  const std::string path = ::testing::TempDir() + "/densities.txt";
+  write_sphere_list(c, path);
+  PeriodicCell back;
+  read_sphere_list(back, path, 1.0); // every line carries its density: the default is unused
+  for (std::size_t i = 0; i < 3; ++i)
+    EXPECT_NEAR(back.grains.m[i], c.grains.m[i], 1e-14 * c.grains.m[i]);
+  EXPECT_NEAR(back.material.density, mean, 1e-12 * mean);
+  std::remove(path.c_str());
+
+  std::istringstream bad("0.002 0.002 0.002 0.001 2600\n0.006 0.006 0.006 0.0015 -1\n");
+  PeriodicCell b;
+  try
+    {
+      read_sphere_list(b, bad, "bad list", rho_default);
+      ADD_FAILURE() << "a negative density was accepted";
+    }
+  catch (const InputError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("'bad list', line 2: density rho = -1"), std::string::npos) << e.what();
+    }
 }

@@ -166,9 +166,27 @@ TEST(PeriodicCell, NeighbourSearchMatchesBruteForceAtLargeShear)
 
 TEST(PeriodicCell, StressSymmetricAtEquilibrium)
 {
-  const PeriodicCell &c = loaded_packing();
-  const Mat3 s = c.stress();
-  EXPECT_LT((s - s.transpose()).norm(), 2e-2 * stress_scale(c));
+  // With friction, each contact's f (x) l has a skew part; the Love-Weber sum of them is the sum
+  // of the grains' net torques, so it vanishes only when every grain is in moment equilibrium.
+  // (The frictionless preparation is symmetric contact by contact, which would prove nothing.)
+  PeriodicCell c = loaded_packing();
+  c.material.friction             = 0.5;
+  c.material.tangential_law       = TangentialLaw::cundall_strack;
+  c.material.tangential_stiffness = 2.0 / 7.0 * c.material.normal_stiffness;
+  const auto skew = [&c] { return (c.stress() - c.stress().transpose()).norm() / c.stress().norm(); };
+  c.L.setZero();
+  c.L(0, 1) = 50.0; // fast shear: contacts slide and grains spin, far from equilibrium
+  c.run(2000);
+  EXPECT_GT(c.n_sliding(), 0);
+  const double sheared = skew();
+  EXPECT_GT(sheared, 1e-5); // measured 1.9e-3: the check below can tell
+  c.L.setZero();
+  c.local_damping = 0.7; // relaxation at fixed cell
+  c.run(8000);
+  EXPECT_LT(c.unbalanced_force_ratio(), 1e-6);
+  // Measured 2e-11 at an unbalanced force ratio of 8e-10: the skew part follows the residual
+  // torques, and 1e-7 leaves two orders of magnitude for another CPU's path to equilibrium.
+  EXPECT_LT(skew(), 1e-7) << "sheared: " << sheared;
 }
 
 namespace

@@ -126,7 +126,7 @@ TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
 
   const double stresses[2] = {200.0, 400.0};
   const double waters[2]   = {0.0, 0.01};
-  double c[2], tan_phi[2], spread = 0.0;
+  double c[2], tan_phi[2], spread = 0.0, tau_std[2][2];
   for (int k = 0; k < 2; ++k)
     {
       double tau[2];
@@ -140,6 +140,7 @@ TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
           ASSERT_TRUE(std::isfinite(r.residual_shear_stress));
           tau[s] = r.residual_shear_stress;
           spread = std::max(spread, r.residual_shear_stress_std);
+          tau_std[k][s] = r.residual_shear_stress_std;
           std::printf("w = %.3f sigma = %.0f Pa: tau = %.1f +- %.1f Pa, z = %.2f\n", waters[k],
                       r.normal_stress, tau[s], r.residual_shear_stress_std, r.sample_end.z);
         }
@@ -155,6 +156,14 @@ TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
   // cannot tell wet from dry, which is what this test guards.
   EXPECT_GT(c[1], 30.0);
   EXPECT_LT(std::abs(c[0]), 0.5 * c[1]);
+  // And the dry cohesion is zero within its own scatter. The two-point fit gives
+  // c = tau_0 (1 + a) - a tau_1 with a = sigma_0 / (sigma_1 - sigma_0); each tau is the mean of a
+  // correlated series whose standard error is at most the series' standard deviation, so
+  // sqrt((1 + a)^2 s_0^2 + a^2 s_1^2) bounds the standard error of c from above (measured: c = 29 Pa
+  // against 47 Pa). Two of those is the bound.
+  const double a       = stresses[0] / (stresses[1] - stresses[0]);
+  const double c_error = std::hypot((1 + a) * tau_std[0][0], a * tau_std[0][1]);
+  EXPECT_LT(std::abs(c[0]), 2.0 * c_error) << "dry cohesion " << c[0] << " Pa, its standard error at most " << c_error;
   // Frictional spheres (mu = 0.3) between frames: the residual friction of sphere packings is
   // 0.3-0.45 in periodic shear, and the frames add 0.1-0.2; outside [0.3, 0.8] something is
   // wrong with the forces or the stress measure, whatever the size.

@@ -70,6 +70,48 @@ TEST(TwoGrains, RestitutionMatchesClampedClosedForm)
       }
 }
 
+TEST(TwoGrains, UnequalDensitiesConserveMomentumAndKeepTheRestitution)
+{
+  // Equal radii, glass (2600 kg/m^3) against steel (7800): each grain's own mass enters the
+  // motion and the pair's dashpot, gamma_n = 2 zeta sqrt(m_eff k_n) with m_eff = m1 m2 / (m1 + m2).
+  const double r = 1e-3, v0 = 0.05, e = 0.5, rho1 = 2600, rho2 = 7800;
+  PeriodicCell c;
+  c.h = 0.02 * Mat3::Identity();
+  c.grains.add(Vec3(0.005, 0.01, 0.01), r, rho1);
+  c.grains.add(Vec3(0.005 + 2 * r + 1e-5, 0.01, 0.01), r, rho2);
+  c.set_time_step_factor(0.01);
+  c.material.damping_ratio = law::damping_ratio_from_restitution(e);
+  c.material.friction      = 0.0;
+  c.initialize();
+  c.grains.v[0] = Vec3(v0, 0, 0);
+  c.grains.v[1] = Vec3(-v0, 0, 0);
+  const double m1 = c.grains.m[0], m2 = c.grains.m[1];
+  EXPECT_NEAR(m2 / m1, rho2 / rho1, 1e-12 * rho2 / rho1);
+  bool touched = false;
+  for (int k = 0; k < 200000; ++k)
+    {
+      c.run(1);
+      const double gap = (c.grains.x[1] - c.grains.x[0]).norm() - 2 * r;
+      touched |= gap < 0;
+      if (touched && gap > 0)
+        break;
+    }
+  ASSERT_TRUE(touched);
+  const double p0 = (m1 - m2) * v0, p1 = m1 * c.grains.v[0][0] + m2 * c.grains.v[1][0];
+  EXPECT_NEAR(p1, p0, 1e-12 * m2 * v0); // equal and opposite pair forces
+  const double meff  = m1 * m2 / (m1 + m2);
+  const double gamma = law::normal_damping(c.material.damping_ratio, m1, m2, c.material.normal_stiffness);
+  const double ref   = clamped_restitution(c.material.normal_stiffness, gamma, meff);
+  const double measured = (c.grains.v[1][0] - c.grains.v[0][0]) / (2 * v0);
+  EXPECT_LT(std::abs(measured - ref), 5e-3 * ref); // the bound of the equal-density test at this dt
+  // The light grain goes back, the heavy one carries on: both move at the centre of mass's
+  // velocity minus their share of the restituted relative velocity.
+  const double v_cm = p0 / (m1 + m2);
+  EXPECT_LT(c.grains.v[0][0], 0.0);
+  EXPECT_NEAR(c.grains.v[0][0], v_cm - measured * 2 * v0 * m2 / (m1 + m2), 1e-9 * v0);
+  EXPECT_NEAR(c.grains.v[1][0], v_cm + measured * 2 * v0 * m1 / (m1 + m2), 1e-9 * v0);
+}
+
 TEST(TwoGrains, CapillaryForceAndRuptureAtLianDistance)
 {
   for (auto [r1, r2] : {std::pair{1e-3, 1e-3}, std::pair{0.5e-3, 1.5e-3}})

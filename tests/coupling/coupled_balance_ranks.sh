@@ -4,9 +4,10 @@
 # rank and on two ranks repartitioning by the measured cell costs after every step (threshold 1:
 # whatever the imbalance). Checks:
 #  - the two-rank run checked the balance after every step and no partition it kept has a
-#    higher imbalance of the measured costs than the one it replaced (the DEM work of the cells;
-#    how many repartitions moved cells is printed, not asserted: coupled_balance_repeat.sh checks
-#    that the balancing repeats bit for bit);
+#    higher imbalance of the measured costs than the one it replaced (the DEM work of the cells),
+#    and once the imbalance reaches 1.2 some repartition moves cells, so that what follows runs
+#    on cell states that migrated between ranks (coupled_balance_repeat.sh checks that the
+#    balancing repeats bit for bit);
 #  - 1 and 2 ranks give the same load-displacement history to 1e-3 of the stresses (not
 #    bitwise: the assembly sums shared dofs in another order, a round-off difference that the
 #    DEM cells amplify up to the Newton tolerance, 1e-2 of the internal force; see
@@ -42,19 +43,27 @@ PY
 }
 /usr/bin/env python3 - "$work/log2" "$work/two/summary.json" <<'PY'
 import json, re, sys
-moved = []
+moved, worst_before = [], 1.0
 for line in open(sys.argv[1]):
     m = re.search(r"imbalance of the measured cell costs ([0-9.e+-]+) -> ([0-9.e+-]+) \(cells per rank ([0-9>/-]+)", line)
     if m:
         before, after = float(m.group(1)), float(m.group(2))
+        worst_before = max(worst_before, before)
         counts = [c.split("->") for c in m.group(3).split("/")]
         if any(x != y for x, y in counts):
             moved.append(line.strip())
+            assert after < before, "a repartition moved cells without lowering the imbalance: " + line
         assert after <= before * (1 + 1e-9), line
 lb = json.load(open(sys.argv[2]))["results"]["load_balancing"]
 print("repartitions:", lb["repartitions"], "| events:", lb["events"])
 assert lb["repartitions"] == 3, "expected a balance check after each of the 3 steps"
-print("moving repartitions:", len(moved))
+print("moving repartitions:", len(moved), "| largest imbalance found:", worst_before)
+# At an imbalance of 1.2 one rank holds 60 % of the work in its 4 mesh cells; handing one of
+# them (15 % of the work on average) to the other rank balances better, so the weighted
+# partition must move it, and the comparisons below then run on migrated cell states
+# (measured: 1.27 -> 1.03 at the third check, 4->3 / 4->5 mesh cells).
+if worst_before >= 1.2:
+    assert moved, "imbalance %g but no repartition moved a cell" % worst_before
 PY
 compare "$work/one/history.csv" "$work/two/history.csv" 1e-3
 

@@ -5,7 +5,7 @@
 # CSV cannot print exactly (1.666666667, above t), which the restart's row filter must allow for.
 # The same again with step skipping on (a point answers steps from its tangent and its cell lags
 # behind by the skipped strain): that lag, and the skipping state, must survive the restart too.
-# And with predictor extrapolation and the secant tangent (below).
+# And with predictor extrapolation and the secant tangent, and with wet cells (below).
 # Usage: coupled_restart.sh meniscus prm
 set -eu
 meniscus="$1"; prm="$2"
@@ -37,9 +37,22 @@ skipped=$(grep -o '"point_steps_skipped": [0-9]*' "$work/uninterrupted.json" | g
 [ "${skipped:-0}" -ge 4 ] || { echo "FAIL: expected skipped steps, got '${skipped:-none}'"; cat "$work/uninterrupted.json"; exit 1; }
 check_restart "$work/extra.prm" "$work/extra"
 check_restart "$work/case.prm" "$work/out"
+# And wet (w = 1 %): every cell's bridges, with their volumes and the water account, go through
+# the checkpoint. The wet cells must carry a capillary cohesion (a deviator above the dry run's),
+# or this would test a dry restart twice.
+sed -e "s|$work/out|$work/wet|" "$work/case.prm" > "$work/wet.prm"
+printf 'subsection DEM cells\nset water content = 0.01\nend\n' >> "$work/wet.prm"
+check_restart "$work/wet.prm" "$work/wet"
+/usr/bin/python3 - "$work/out/history.csv" "$work/wet/history.csv" <<'PY'
+import csv, sys
+last = lambda f: float(list(csv.DictReader(open(f)))[-1]["deviator_stress [Pa]"])
+dry, wet = last(sys.argv[1]), last(sys.argv[2])
+print("deviator at the last step: dry %.1f Pa, wet %.1f Pa" % (dry, wet))
+assert wet > 1.05 * dry, "the wet cells carry no capillary cohesion"
+PY
 # a damaged checkpoint (the only set) is refused with exit code 2, naming it
 for f in "$work/out"/checkpoint-*.checkpoint; do head -c 100 "$f" > "$f.cut"; mv "$f.cut" "$f"; done
 set +e; "$meniscus" bvp "$work/case.prm" --restart > "$work/log3" 2>&1; rc=$?; set -e
 [ "$rc" = 2 ] || { echo "FAIL: damaged checkpoint gave exit $rc"; cat "$work/log3"; exit 1; }
 grep -q "checkpoint-000005.0.checkpoint is truncated" "$work/log3" || { echo "FAIL: message"; cat "$work/log3"; exit 1; }
-echo "ok: restart reproduces the uninterrupted history (plain, with step skipping, with extrapolation and the secant tangent); damaged checkpoint refused"
+echo "ok: restart reproduces the uninterrupted history (plain, wet, with step skipping, with extrapolation and the secant tangent); damaged checkpoint refused"

@@ -4,3 +4,7 @@ set_tests_properties(cli_errors PROPERTIES LABELS "regression")
 # Failing writes: not creatable, not writable, failing in the middle of a run.
 add_test(NAME cli_faults COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_faults.sh $<TARGET_FILE:meniscus>)
 set_tests_properties(cli_faults PROPERTIES LABELS "regression")
+# The built-in RVE examples, reduced to 100 grains: each runs and writes a complete history.
+add_test(NAME rve_examples COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rve_examples.sh $<TARGET_FILE:meniscus>
+                                   ${PROJECT_SOURCE_DIR}/examples)
+set_tests_properties(rve_examples PROPERTIES LABELS "regression")

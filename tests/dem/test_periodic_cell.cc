@@ -272,3 +272,30 @@ TEST(PeriodicCell, NearListMarginChangesNoResult)
   const PeriodicCell run = same_at_every_margin(gas, steps, "compressed gas");
   EXPECT_GT(run.n_contacts(), 0);
 }
+
+// The kinetic part of the stress, -(1/V) sum m v (x) v (v the fluctuating velocities), on a
+// contact-free gas whose velocities are known: it is exactly that, and absent unless asked.
+TEST(PeriodicCell, KineticStressOfAGasIsMinusTheMomentumFluxOverTheVolume)
+{
+  PeriodicCell c = box_with({{Vec3(0.002, 0.002, 0.002), 1e-3},
+                             {Vec3(0.008, 0.003, 0.006), 0.7e-3},
+                             {Vec3(0.004, 0.008, 0.009), 1.2e-3}},
+                            0.012);
+  c.material.friction = 0.0;
+  c.initialize();
+  const std::vector<Vec3> v = {Vec3(0.01, -0.02, 0.005), Vec3(-0.03, 0.01, 0.02), Vec3(0.0, 0.015, -0.01)};
+  Mat3 flux = Mat3::Zero();
+  for (std::size_t i = 0; i < 3; ++i)
+    {
+      c.grains.v[i] = v[i];
+      flux += c.grains.m[i] * v[i] * v[i].transpose();
+    }
+  c.kinetic_stress = true;
+  c.run(1); // no contact: the velocities do not change
+  EXPECT_EQ(c.n_contacts(), 0);
+  const Mat3 expected = -flux / c.volume();
+  EXPECT_LT((c.stress() - expected).norm(), 1e-14 * expected.norm());
+  c.kinetic_stress = false;
+  c.run(1);
+  EXPECT_EQ(c.stress().norm(), 0.0);
+}

@@ -460,7 +460,13 @@ io::Json ProgramRunner::micromechanics() const
   j.set("liquid_bonds_per_grain_z", z);
   j.set("kappa_N_per_m", kappa);
   // eq. 5 without its macroscopic friction factor: c_th = tan(phi) * this
-  j.set("c_th_over_tan_phi_Pa", 3.0 / (2.0 * law::pi) * kappa * s * phi * z / d);
+  const double c_th_over_tan_phi = 3.0 / (2.0 * law::pi) * kappa * s * phi * z / d;
+  j.set("c_th_over_tan_phi_Pa", c_th_over_tan_phi);
+  if (program_.macroscopic_friction > 0.0)
+    {
+      j.set("tan_phi", program_.macroscopic_friction);
+      j.set("c_th_Pa", program_.macroscopic_friction * c_th_over_tan_phi);
+    }
   j.set("water_content", cell_.water.content);
   return j;
 }

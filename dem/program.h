@@ -70,6 +70,8 @@ struct Program
   std::int64_t snapshot_interval = 0;    ///< steps between VTU snapshots (0 = none)
   std::string  output_directory;         ///< empty: no files
   bool         progress = true;
+  /// tan(phi) of the material's yield locus [-]: > 0, micromechanics() also gives eq. 5's c_th.
+  double       macroscopic_friction = 0.0;
 };
 
 /// Per-stage figures for the summary.
@@ -100,7 +102,12 @@ public:
   ProgramRunner(PeriodicCell &cell, const Program &program);
   /// Runs every stage; returns the reports. Writes history.csv and snapshots if asked.
   std::vector<StageReport> run();
-  /// Micromechanical measures of the current state (seed paper eq. 5 and physics notes §4).
+  /// Micromechanical measures of the current state (seed paper eq. 5 and physics notes §4):
+  /// n_grains, D_mean_m (number mean), s_polydispersity (<D>^3/<D^3>), solid_fraction,
+  /// coordination, liquid_bonds_per_grain_z (bridges at a distance count), kappa_N_per_m (mean
+  /// over the bridges of (pi/2) gamma (exp(B) + C)), c_th_over_tan_phi_Pa
+  /// = (3/(2 pi)) kappa s phi z / <D>, water_content, and with Program::macroscopic_friction > 0
+  /// tan_phi and c_th_Pa = tan_phi * c_th_over_tan_phi_Pa.
   io::Json micromechanics() const;
 
 private:

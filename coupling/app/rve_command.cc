@@ -153,6 +153,11 @@ void declare_rve(ParameterHandler &prm)
   declare(prm, "save final cell", "true", Bool(),
                     "Write final.cell (exact state, continue with 'cell file') and final_spheres.txt (x y z r).");
   declare(prm, "progress", "true", Bool(), "Progress line with percentage and ETA on stderr.");
+  declare(prm, "macroscopic friction coefficient", "0", Double(0.0),
+                    "tan(phi) of the material's yield locus (e.g. from a shear campaign), the factor that "
+                    "eq. 5 of the seed paper needs beyond the cell's own measures [-]: > 0 adds "
+                    "c_th_Pa = tan(phi) (3/(2 pi)) kappa s phi z / <D> to summary.json's micromechanics "
+                    "(c_th_over_tan_phi_Pa is always there); 0: not reported.");
   declare_dem_material(prm);
   declare_dem_numerics(prm);
   declare_packing(prm);
@@ -188,6 +193,7 @@ int run(ParameterHandler &prm, const RunContext &)
   program.output_interval   = prm.get_integer("output interval");
   program.snapshot_interval = prm.get_bool("write snapshots") ? prm.get_integer("snapshot interval") : 0;
   program.progress          = prm.get_bool("progress");
+  program.macroscopic_friction = prm.get_double("macroscopic friction coefficient");
   program.stages.push_back(parse_packing(prm));
   prm.enter_subsection("Material");
   const double w0 = prm.get_double("water content");

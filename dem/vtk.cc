@@ -96,6 +96,20 @@ void write_network_vtu(const PeriodicCell &cell, const std::string &path, const 
     const std::size_t p = active[k];
     o << (p < cell.bridges().size() && (cell.pairs()[p].state & Pair::has_bridge) ? cell.bridges()[p].volume : 0.0);
   });
+  // The bridge's eq. 3 force at the pair's gap, negative (attractive), 0 without a bridge.
+  array(os, "capillary_force", 1, m, [&](auto &o, std::size_t k) {
+    const std::size_t p = active[k];
+    const Pair       &P = cell.pairs()[p];
+    const double gap = cell.branch(P).norm() - g.r[P.i] - g.r[P.j];
+    o << (p < cell.bridges().size() && (P.state & Pair::has_bridge) ? law::capillary_force(cell.bridges()[p].law, gap) : 0.0);
+  });
+  // |k_t u_t| of a Cundall-Strack contact (at most mu times its normal force); the viscous law
+  // keeps no spring, so 0 there.
+  array(os, "tangential_spring_force", 1, m, [&](auto &o, std::size_t k) {
+    const Pair &P = cell.pairs()[active[k]];
+    const bool spring = cell.material.tangential_law == TangentialLaw::cundall_strack && (P.state & Pair::in_contact);
+    o << (spring ? cell.material.tangential_stiffness * P.u_t.norm() : 0.0);
+  });
   os << "</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
   write_file_atomically(path, os.str());
 }

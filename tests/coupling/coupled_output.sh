@@ -81,6 +81,12 @@ for k, (px, py) in enumerate([(0.005, 0.02), (0.04, 0.09)]):  # the second lies 
         cents.append(pts)
         net = arrays("%s/snapshot_%02d_network_%05d.vtu" % (d, k, step), "CellData")
         assert len(net["kind"][0]) > 150, "the network of a jammed cell has more contacts than grains"
+        # dry cells: no capillary force; once loaded (the preparation is frictionless), their
+        # Cundall-Strack springs carry tangential forces
+        assert all(f == 0.0 for f in net["capillary_force"][0])
+        ft = net["tangential_spring_force"][0]
+        assert all(f >= 0.0 for f in ft)
+        assert step == 0 or max(ft) > 0.0, "no tangential spring force in a loaded cell"
     moved = max(abs(a - b) for a, b in zip(*cents))
     assert moved > 0, "snapshot %d: the cell did not change between steps 0 and 2" % k
 print("ok")

@@ -158,3 +158,38 @@ TEST(ProgramStages, WaterStagesWetAndDryTheCellAtTheHeldControl)
   // The control held the cell in both stages: no strain.
   EXPECT_EQ((s.cell.h - h0).cwiseAbs().maxCoeff(), 0.0);
 }
+
+// A shear component under stress control: the servo shears the cell until sigma_xy sits on its
+// target (the relaxation ends only there, within the pressure tolerance), with the normal
+// stresses held by their own servos. A frictional packing carries it by shearing, so the cell
+// must have moved in xy, and in the direction of the stress.
+TEST(ProgramStages, StressDrivenShearComponentReachesItsTarget)
+{
+  Started s("shear_servo"); // the cell file's material: Cundall-Strack, k_t = 2/7 k_n
+  Stage   hold;
+  hold.kind          = StageKind::relax;
+  hold.label         = "shear stress";
+  hold.local_damping = 0.7;
+  hold.friction      = 0.4;
+  const double p = mean_pressure(loaded_packing().stress());
+  for (int a = 0; a < 6; ++a)
+    {
+      hold.control.stress_driven[a] = true;
+      hold.control.target_stress[a] = a < 3 ? -p : 0.0;
+    }
+  hold.control.target_stress[5] = 0.2 * p; // tension positive: +xy
+  hold.control.max_rate         = 1e-4 / loaded_packing().dt;
+  hold.relax.max_steps          = 200000;
+  s.program.stages.push_back(hold);
+  const Mat3 h0 = loaded_packing().h;
+  const auto reports = ProgramRunner(s.cell, s.program).run();
+  ASSERT_EQ(reports.size(), 2u);
+  EXPECT_TRUE(reports[1].converged) << reports[1].steps << " steps";
+  const Mat3 &sigma = reports[1].stress;
+  const double tol  = hold.prepare.pressure_tolerance * p;
+  EXPECT_NEAR(sigma(0, 1), 0.2 * p, tol);
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(sigma(a, a), -p, tol);
+  const Mat3 F = s.cell.h * h0.inverse();
+  EXPECT_GT(F(0, 1) + F(1, 0), 1e-5); // sheared towards +xy
+}

@@ -80,7 +80,7 @@ expect 2 "flag.cell', line [0-9]+: bridge flag 0 contradicts the capillary flag 
 : > "$work/empty.txt"
 expect 2 "sphere list '.*empty.txt' holds 0 sphere" -- "$meniscus" rve "$(with_spheres s1.prm "$work/empty.txt")"
 head -n 5 "$spheres" > "$work/trunc.txt"; tail -n 1 "$spheres" | cut -d' ' -f1-2 >> "$work/trunc.txt"
-expect 2 "trunc.txt', line 6: 2 numbers, expected 4: 'x y z r'" -- "$meniscus" rve "$(with_spheres s2.prm "$work/trunc.txt")"
+expect 2 "trunc.txt', line 6: 2 numbers, expected 4 or 5: 'x y z r' \[m\] or 'x y z r rho'" -- "$meniscus" rve "$(with_spheres s2.prm "$work/trunc.txt")"
 sed '4s/ [^ ]*$/ 1e-3abc/' "$spheres" > "$work/corrupt.txt"
 expect 2 "corrupt.txt', line 4: '1e-3abc' is not a finite number" -- "$meniscus" rve "$(with_spheres s3.prm "$work/corrupt.txt")"
 sed '5s/ [^ ]*$/ -0.0007/' "$spheres" > "$work/negative.txt"

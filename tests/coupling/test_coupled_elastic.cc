@@ -6,14 +6,19 @@
 // steps (relaxation off, the inertial-number bound never active), so an update is the map
 // H -> sigma(H) of a damped linear dynamical system as long as no contact opens, closes or slides: exactly affine,
 // sigma(H) = sigma(0) + C : sym(H). C is measured on the cell itself by finite differences
-// (six runs of 1e-6 strain). The finite-element reference then uses sigma(0) + C : eps at every
+// (six runs of 1e-8 strain). The finite-element reference then uses sigma(0) + C : eps at every
 // Gauss point, the coupled problem runs the cells. Both solve the same equilibrium: a rigid
-// strip footing pressed by 1e-7 m (strains ~1e-6) into a 0.05 m x 0.1 m plane-strain block
+// strip footing pressed by 1e-9 m (strains ~1e-8) into a 0.05 m x 0.1 m plane-strain block
 // held at its initial stress by tractions sigma_0 . n on its faces. The answers agree to within
 // the cells' departure from linearity if the coupling (plane-strain embedding, Voigt conversions, stress
 // transfer, trial/commit) is right and the cells are linear; the test also checks linearity
 // directly (+H and -H are symmetric about sigma(0)). Measured: the coupled and FE answers differ
-// by 5e-6 (footing force) and 3e-6 (lateral displacement) of what the settlement adds.
+// by 3e-6 (footing force) and 1.5e-7 (lateral displacement) of what the settlement adds.
+//
+// Why 1e-8: at 1e-6 strain, the weakest contacts of some packings open or close (their overlaps
+// are below the increment's relative displacements): of six seeds of the 150-grain packing,
+// two gave an asymmetry of 5e-4 and 6e-3 (the others 4e-6), which no linear model can match.
+// At 1e-8 all six give 3e-8.
 #include <deal.II/grid/grid_generator.h>
 
 #include <cmath>
@@ -29,7 +34,10 @@ using dealii::Point;
 
 namespace
 {
-constexpr double width = 0.05, height = 0.1, footing_half_width = 0.0125, settlement = 1e-7;
+/// Strain of the probes and the increments, and the settlement that strains the block by about
+/// as much [-] (see the head of the file).
+constexpr double strain = 1e-8;
+constexpr double width = 0.05, height = 0.1, footing_half_width = 0.0125, settlement = 0.1 * strain;
 
 /// sigma = sigma_0 + C : eps, eps from the start (a test-local linear material).
 class LinearisedCell : public fem::MaterialPoint
@@ -146,7 +154,7 @@ TEST(CoupledElasticRange, CellsMatchTheFemWithTheirOwnMeasuredTangent)
 {
   const auto settings = linear_cell_settings();
   // The packing of the DEM tests with friction raised to 10: no contact is at its Coulomb limit,
-  // so none slides under a 1e-6 strain (with mu = 0.4 a few do, and the map is piecewise linear:
+  // so none slides under these strains (with mu = 0.4 a few do, and the map is piecewise linear:
   // the asymmetry below is then 1e-3).
   dem::PeriodicCell cell = dem::testing::loaded_packing();
   cell.material.friction = 10.0;
@@ -154,7 +162,7 @@ TEST(CoupledElasticRange, CellsMatchTheFemWithTheirOwnMeasuredTangent)
   // The cell's own answer at H = 0 and its finite-difference tangent, from DEM runs.
   auto measuring = std::make_shared<coupling::DemPointSettings>(*settings);
   measuring->tangent      = coupling::TangentKind::perturbation;
-  measuring->perturbation = 1e-6;
+  measuring->perturbation = strain;
   coupling::DemMaterialPoint probe(measuring, cell);
   const fem::MaterialResponse at_rest = probe.update(fem::Tensor<2, 3>());
   const fem::SymmetricTensor<2, 3> s0 = at_rest.stress;
@@ -162,13 +170,13 @@ TEST(CoupledElasticRange, CellsMatchTheFemWithTheirOwnMeasuredTangent)
   ASSERT_GT(-s0[1][1], 500.0); // the packing is loaded (~1 kPa)
 
   // Linearity of the cell map over the strains of the problem: +H and -H symmetric about s0.
-  // What remains (2e-5 measured) comes from the few contacts whose overlap is below the
-  // increment's relative displacement (~1e-6 D) and which open or close; it bounds how close
-  // a linear model can be, hence the 1e-4 of the comparisons below. (Before the increment ran
+  // What remains (3e-8 measured) is the map's smooth non-linearity, and contacts opening or
+  // closing would add to it (see the head of the file); it bounds how close a linear model can
+  // be, hence the 1e-4 of the comparisons below. (Before the increment ran
   // without the cell's leftover local damping, this was 1e-3: Cundall damping is not smooth.)
   {
     fem::Tensor<2, 3> H;
-    H[0][0] = 1e-6, H[1][1] = -2e-6, H[0][1] = H[1][0] = 0.7e-6;
+    H[0][0] = strain, H[1][1] = -2 * strain, H[0][1] = H[1][0] = 0.7 * strain;
     coupling::DemMaterialPoint a(settings, cell), b(settings, cell);
     const auto plus = a.update(H), minus = b.update(-H);
     const double asymmetry = (plus.stress + minus.stress - 2 * s0).norm() / (plus.stress - minus.stress).norm();
@@ -193,7 +201,8 @@ TEST(CoupledElasticRange, CellsMatchTheFemWithTheirOwnMeasuredTangent)
             << ", right " << coupled.right_face_displacement / linear.right_face_displacement - 1 << ", top "
             << coupled.top_settlement / linear.top_settlement - 1 << "\n";
   const double added = linear.footing_force - initial;
-  ASSERT_GT(std::abs(added), 1e-3 * std::abs(initial)); // the settlement did load the block
+  // the settlement did load the block (1e-3 of the initial force per 1e-6 of strain)
+  ASSERT_GT(std::abs(added), 1e-3 * (strain / 1e-6) * std::abs(initial));
   EXPECT_NEAR(coupled.footing_force - initial, added, 1e-4 * std::abs(added));
   EXPECT_NEAR(coupled.right_face_displacement, linear.right_face_displacement, 1e-4 * linear.right_face_displacement);
   EXPECT_NEAR(coupled.top_settlement, linear.top_settlement, 1e-4 * linear.top_settlement);

@@ -232,8 +232,23 @@ int main(int argc, char **argv)
       const std::vector<double> near = interleaved_ratios(whole_list, sc.warm, 10);
       std::printf("%-6s %6zu   near-pair list over the whole-list scan: median %.3f (10 %% to 90 %%: %.3f to %.3f)\n",
                   sc.wet ? "wet" : "dry", sc.n, median(near), quantile(near, 0.1), quantile(near, 0.9));
+      // Without friction (every packing's compression) the kernel leaves out the spins, springs
+      // and torques: against the full kernel at a friction too small to matter (1e-100, whose
+      // tangential forces are below the normal forces' round-off), the same scene otherwise.
+      PeriodicCell frictionless = sc.warm, full = sc.warm;
+      frictionless.material.friction = 0.0;
+      full.material.friction         = 1e-100;
+      const std::vector<double> fr = interleaved_ratios(full, frictionless, 10);
+      std::printf("%-6s %6zu   frictionless kernel over the full one: median %.3f (10 %% to 90 %%: %.3f to %.3f)\n",
+                  sc.wet ? "wet" : "dry", sc.n, median(fr), quantile(fr, 0.1), quantile(fr, 0.9));
       io::Json j;
       j.set("variant", sc.wet ? "wet" : "dry");
+      io::Json jfr;
+      jfr.set("median", median(fr));
+      jfr.set("q10", quantile(fr, 0.1));
+      jfr.set("q90", quantile(fr, 0.9));
+      jfr.set("chunk_pairs", static_cast<long>(fr.size()));
+      j.set("frictionless_kernel_cost_over_full", jfr);
       j.set("n_grains", static_cast<long>(sc.n));
       j.set("particle_steps_per_s", f.particle_steps_per_s);
       io::Json jn;
@@ -303,6 +318,10 @@ int main(int argc, char **argv)
             std::to_string(PeriodicCell{}.near_margin_fraction) +
             " skin, the default) over the same cell scanning its whole Verlet list each step, 10 "
             "pairs of interleaved 1000-step chunks; the two runs are the same bit for bit");
+  out.set("frictionless_note",
+          "frictionless_kernel_cost_over_full: time per step of the scene at friction 0 (the kernel "
+          "without spins, springs and torques) over the same scene at friction 1e-100 (the full "
+          "kernel, physically the same), 10 pairs of interleaved 1000-step chunks");
   out.set("targets", "1000 grains: dry >= 1.5e7, wet >= 1e7 particle-steps/s; no worse per grain at 8000");
   out.set("results", rows);
   io::write_file_atomically(argv[1], out.str() + "\n");

@@ -73,12 +73,19 @@ void contact_batch(PairBatch &B, std::size_t nb, const BatchLaws &c, BatchSums &
       const bool   touch = gap < 0.0;
       // Lever arms meet at one point (l_i + l_j = |l|): rigid motions give zero v_rel.
       const double li = B.ri[k] + 0.5 * gap, lj = B.rj[k] + 0.5 * gap;
-      const double a0 = li * B.wi[0][k] + lj * B.wj[0][k];
-      const double a1 = li * B.wi[1][k] + lj * B.wj[1][k];
-      const double a2 = li * B.wi[2][k] + lj * B.wj[2][k];
-      const double v0 = B.dv[0][k] + (D[0] * b0 + D[1] * b1 + D[2] * b2) - (a1 * n.z - a2 * n.y);
-      const double v1 = B.dv[1][k] + (D[3] * b0 + D[4] * b1 + D[5] * b2) - (a2 * n.x - a0 * n.z);
-      const double v2 = B.dv[2][k] + (D[6] * b0 + D[7] * b1 + D[8] * b2) - (a0 * n.y - a1 * n.x);
+      double       v0 = B.dv[0][k] + (D[0] * b0 + D[1] * b1 + D[2] * b2);
+      double       v1 = B.dv[1][k] + (D[3] * b0 + D[4] * b1 + D[5] * b2);
+      double       v2 = B.dv[2][k] + (D[6] * b0 + D[7] * b1 + D[8] * b2);
+      if constexpr (tangential != TangentialLaw::none)
+        {
+          // The spins' part of v_rel is tangential: a frictionless contact never sees it.
+          const double a0 = li * B.wi[0][k] + lj * B.wj[0][k];
+          const double a1 = li * B.wi[1][k] + lj * B.wj[1][k];
+          const double a2 = li * B.wi[2][k] + lj * B.wj[2][k];
+          v0 -= a1 * n.z - a2 * n.y;
+          v1 -= a2 * n.x - a0 * n.z;
+          v2 -= a0 * n.y - a1 * n.x;
+        }
       const double vn = v0 * n.x + v1 * n.y + v2 * n.z;
       const double fn = touch ? law::normal_spring_dashpot(k_n, B.gn[k], gap, vn) : 0.0;
       const law::Xyz vs{v0 - vn * n.x, v1 - vn * n.y, v2 - vn * n.z};
@@ -93,20 +100,29 @@ void contact_batch(PairBatch &B, std::size_t nb, const BatchLaws &c, BatchSums &
           slide = law::cundall_strack(k_t, mu, fn, n, vs, dt, u, ft) ? 1.0 : 0.0;
           B.u[0][k] = u.x, B.u[1][k] = u.y, B.u[2][k] = u.z;
         }
-      else
+      else if constexpr (tangential == TangentialLaw::viscous_coulomb)
         {
           ft    = law::viscous_coulomb(g_t, mu, fn, vs);
           const double ft2 = ft.x * ft.x + ft.y * ft.y + ft.z * ft.z, cap2 = (mu * fn) * (mu * fn) * (1.0 - 1e-12);
           slide = (fn > 0.0 ? 1.0 : 0.0) * (ft2 >= cap2 ? 1.0 : 0.0);
+        }
+      else
+        {
+          // Every contact sits on a Coulomb cone of zero opening: sliding, with no force.
+          ft    = {0.0, 0.0, 0.0};
+          slide = 1.0;
         }
       slide = touch ? slide : 0.0;
       ft = {touch ? ft.x : 0.0, touch ? ft.y : 0.0, touch ? ft.z : 0.0};
       const double F0 = fn * n.x + ft.x, F1 = fn * n.y + ft.y, F2 = fn * n.z + ft.z;
       B.f[0][k] = F0, B.f[1][k] = F1, B.f[2][k] = F2;
       B.n[0][k] = n.x, B.n[1][k] = n.y, B.n[2][k] = n.z;
-      const double x0 = n.y * ft.z - n.z * ft.y, x1 = n.z * ft.x - n.x * ft.z, x2 = n.x * ft.y - n.y * ft.x;
-      B.ti[0][k] = -li * x0, B.ti[1][k] = -li * x1, B.ti[2][k] = -li * x2;
-      B.tj[0][k] = -lj * x0, B.tj[1][k] = -lj * x1, B.tj[2][k] = -lj * x2;
+      if constexpr (tangential != TangentialLaw::none)
+        {
+          const double x0 = n.y * ft.z - n.z * ft.y, x1 = n.z * ft.x - n.x * ft.z, x2 = n.x * ft.y - n.y * ft.x;
+          B.ti[0][k] = -li * x0, B.ti[1][k] = -li * x1, B.ti[2][k] = -li * x2;
+          B.tj[0][k] = -lj * x0, B.tj[1][k] = -lj * x1, B.tj[2][k] = -lj * x2;
+        }
       B.gap[k]   = gap;
       B.slide[k] = slide;
       s0 += F0 * b0, s1 += F0 * b1, s2 += F0 * b2;
@@ -295,7 +311,14 @@ void PeriodicCell::run(std::int64_t n)
   for (std::int64_t s = 0; s < n; ++s)
     timed_step(
       times, material, [this] { return needs_rebuild(); }, [this] { rebuild_neighbours(); },
-      [this](auto law, auto wet) { compute_forces<decltype(law)::value, decltype(wet)::value>(); },
+      [this](auto law, auto wet) {
+        // Without friction both tangential laws give no force: the kernel leaves out the spins,
+        // the springs and the torques (the grains' spins then never change).
+        if (material.friction == 0.0)
+          compute_forces<TangentialLaw::none, decltype(wet)::value>();
+        else
+          compute_forces<decltype(law)::value, decltype(wet)::value>();
+      },
       [this] { integrate(); });
 }
 
@@ -391,8 +414,11 @@ void PeriodicCell::compute_forces()
               for (int c = 0; c < 3; ++c)
                 {
                   B.dv[c][k] = vj[c] - vi[c];
-                  B.wi[c][k] = wi[c];
-                  B.wj[c][k] = wj[c];
+                  if constexpr (tangential != TangentialLaw::none)
+                    {
+                      B.wi[c][k] = wi[c];
+                      B.wj[c][k] = wj[c];
+                    }
                   if constexpr (tangential == TangentialLaw::cundall_strack)
                     B.u[c][k] = was_touching ? P.u_t[c] : 0.0;
                 }
@@ -437,6 +463,8 @@ void PeriodicCell::compute_forces()
                                                       (B.slide[k] != 0.0 ? Pair::sliding : 0));
                   if constexpr (tangential == TangentialLaw::cundall_strack)
                     P.u_t = Vec3(B.u[0][k], B.u[1][k], B.u[2][k]);
+                  else if constexpr (tangential == TangentialLaw::none)
+                    P.u_t = Vec3::Zero(); // a spring on a zero cap, as the spring law leaves it
                 }
               else
                 P.state &= Pair::has_bridge;
@@ -463,8 +491,11 @@ void PeriodicCell::compute_forces()
                 {
                   fj[c] += F[c];
                   fr[c] -= F[c];
-                  tr[c] += B.ti[c][k];
-                  tj[c] += B.tj[c][k];
+                  if constexpr (tangential != TangentialLaw::none)
+                    {
+                      tr[c] += B.ti[c][k];
+                      tj[c] += B.tj[c][k];
+                    }
                 }
             }
           if (row >= 0)

@@ -26,7 +26,10 @@ namespace meniscus::dem
 enum class TangentialLaw
 {
   viscous_coulomb, ///< seed paper eq. 2 (no spring)
-  cundall_strack   ///< incremental spring with Coulomb cap
+  cundall_strack,  ///< incremental spring with Coulomb cap
+  /// Not a material's setting: the periodic cell's kernel when friction = 0, where either law
+  /// gives zero tangential force, so the spins, springs and torques are left out of it.
+  none
 };
 
 /// Grain-grain interaction parameters, SI units. Mixed once per scene (one material).

@@ -299,3 +299,41 @@ TEST(PeriodicCell, KineticStressOfAGasIsMinusTheMomentumFluxOverTheVolume)
   c.run(1);
   EXPECT_EQ(c.stress().norm(), 0.0);
 }
+
+// Without friction the kernel leaves the spins, springs and torques out. What it computes must
+// be what the full kernel gives at a friction too small to matter (1e-100: its tangential forces
+// are below the round-off of the normal ones), and the spins must never change.
+TEST(PeriodicCell, FrictionlessKernelMatchesTheFullOneAndLeavesTheSpins)
+{
+  PeriodicCell base = loaded_packing();
+  base.L.setZero();
+  base.L(0, 1) = 0.5;
+  for (std::size_t i = 0; i < base.grains.size(); ++i)
+    base.grains.w[i] = Vec3(std::sin(1.0 * i), std::cos(2.0 * i), 0.5) * 10.0; // [rad/s]
+  PeriodicCell none = base, full = base;
+  none.material.friction = 0.0;
+  full.material.friction = 1e-100;
+  none.run(1);
+  full.run(1);
+  double f_scale = 0.0, f_diff = 0.0;
+  for (std::size_t i = 0; i < base.grains.size(); ++i)
+    {
+      f_scale = std::max(f_scale, full.grains.f[i].norm());
+      f_diff  = std::max(f_diff, (none.grains.f[i] - full.grains.f[i]).norm());
+      EXPECT_EQ(none.grains.t[i].norm(), 0.0);
+    }
+  // The same forces to round-off: the two kernels fuse their multiply-adds differently.
+  EXPECT_LT(f_diff, 1e-12 * f_scale);
+  EXPECT_LT((none.stress() - full.stress()).norm(), 1e-12 * full.stress().norm());
+  EXPECT_EQ(none.n_contacts(), full.n_contacts());
+  // Every contact on a cone of zero opening slides.
+  EXPECT_EQ(none.n_sliding(), none.n_contacts());
+  // Over a shear of 1000 steps the spins stay exactly as they were, and no spring builds up.
+  none.run(1000);
+  EXPECT_EQ(none.grains.w, base.grains.w);
+  for (const Pair &P : none.pairs())
+    if (P.state & Pair::in_contact)
+      {
+        EXPECT_EQ(P.u_t.norm(), 0.0);
+      }
+}

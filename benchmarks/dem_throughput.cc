@@ -135,6 +135,17 @@ double quantile(std::vector<double> v, double q)
   return v[static_cast<std::size_t>(q * (v.size() - 1) + 0.5)];
 }
 
+/// Median and 10-90 % range of ratios of interleaved chunk pairs, as one JSON record.
+io::Json spread(const std::vector<double> &r)
+{
+  io::Json j;
+  j.set("median", median(r));
+  j.set("q10", quantile(r, 0.1));
+  j.set("q90", quantile(r, 0.9));
+  j.set("chunk_pairs", static_cast<long>(r.size()));
+  return j;
+}
+
 /// Cost per particle-step of `big` over `small` (or of one scene under two settings) with the
 /// two cells interleaved finely: chunks of
 /// 1000 steps of each in turn (both restarted from their warmed-up states every 10000 steps),
@@ -243,20 +254,10 @@ int main(int argc, char **argv)
                   sc.wet ? "wet" : "dry", sc.n, median(fr), quantile(fr, 0.1), quantile(fr, 0.9));
       io::Json j;
       j.set("variant", sc.wet ? "wet" : "dry");
-      io::Json jfr;
-      jfr.set("median", median(fr));
-      jfr.set("q10", quantile(fr, 0.1));
-      jfr.set("q90", quantile(fr, 0.9));
-      jfr.set("chunk_pairs", static_cast<long>(fr.size()));
-      j.set("frictionless_kernel_cost_over_full", jfr);
+      j.set("frictionless_kernel_cost_over_full", spread(fr));
       j.set("n_grains", static_cast<long>(sc.n));
       j.set("particle_steps_per_s", f.particle_steps_per_s);
-      io::Json jn;
-      jn.set("median", median(near));
-      jn.set("q10", quantile(near, 0.1));
-      jn.set("q90", quantile(near, 0.9));
-      jn.set("chunk_pairs", static_cast<long>(near.size()));
-      j.set("near_list_cost_over_whole_list", jn);
+      j.set("near_list_cost_over_whole_list", spread(near));
       j.set("particle_steps_per_s_runs", f.runs);
       j.set("ns_per_particle_step", 1e9 / f.particle_steps_per_s);
       j.set("contacts_per_grain", f.contacts_per_grain);
@@ -295,12 +296,7 @@ int main(int argc, char **argv)
           j.set("relative_to_n_grains", static_cast<long>(small.n));
           j.set("median", m);
           j.set("rounds", r);
-          io::Json jf;
-          jf.set("median", fm);
-          jf.set("q10", f10);
-          jf.set("q90", f90);
-          jf.set("chunk_pairs", static_cast<long>(fine.size()));
-          j.set("interleaved", jf);
+          j.set("interleaved", spread(fine));
           ratios.push_back(j);
         }
   io::Json out;

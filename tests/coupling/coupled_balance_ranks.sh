@@ -7,7 +7,11 @@
 #    higher imbalance of the measured costs than the one it replaced (the DEM work of the cells),
 #    and once the imbalance reaches 1.2 some repartition moves cells, so that what follows runs
 #    on cell states that migrated between ranks (coupled_balance_repeat.sh checks that the
-#    balancing repeats bit for bit);
+#    balancing repeats bit for bit). The DEM work of this case's wet and dry cells differs
+#    little (fewer steps at the wet cells' higher pressure offset their bridges), so its
+#    imbalance often stays below 1.2 and nothing moves: that cells move with their states under
+#    a real cost contrast is tested deterministically by the fem test
+#    Parallel.CostWeightedRepartitionMovesCellsWithTheirPlasticStates (fem_parallel_2_ranks);
 #  - 1 and 2 ranks give the same load-displacement history to 1e-3 of the stresses (not
 #    bitwise: the assembly sums shared dofs in another order, a round-off difference that the
 #    DEM cells amplify up to the Newton tolerance, 1e-2 of the internal force; see

@@ -8,7 +8,7 @@ deal_ii_setup_target(fem_elastic)
 meniscus_add_gtest(fem_plastic LABELS regression SOURCES test_fem_plastic.cc LIBS fem)
 deal_ii_setup_target(fem_plastic)
 # On one rank as a plain test, and on two ranks, where it compares the distributed solution with
-# the one each rank computes alone.
+# the one each rank computes alone, and repartitions a footing by a contrast of point costs.
 meniscus_add_gtest(fem_parallel LABELS unit SOURCES test_fem_parallel.cc LIBS fem)
 deal_ii_setup_target(fem_parallel)
 add_test(NAME fem_parallel_2_ranks

@@ -1,6 +1,7 @@
 // Rank independence: the same elastoplastic footing on the communicator of the run (1 or 2 ranks,
 // CG + AMG) and on each rank alone (direct solver). The answers differ by solver tolerance only.
-// A material update that fails on one rank cuts the step back on all of them.
+// A material update that fails on one rank cuts the step back on all of them. A cost-weighted
+// repartition moves cells with their plastic states and leaves the answer unchanged.
 #include <deal.II/base/mpi.h>
 
 #include <algorithm>
@@ -148,4 +149,107 @@ TEST(Parallel, AFailedMaterialUpdateCutsTheStepBackOnEveryRank)
   const double loaded = closed_form::elastic_biaxial_axial_stress(E, nu, p.confining_pressure, p.final_axial_strain);
   ASSERT_FALSE(last_row.empty());
   EXPECT_NEAR(last_row[2], loaded, 1e-8 * loaded);
+}
+
+namespace
+{
+/// Drucker-Prager whose load-balancing cost is set by where it sits, as a DEM cell's cost is set by
+/// its physics (a wet or failing cell runs more work): a contrast of costs that the partition by
+/// cell counts ignores.
+class CostlyDruckerPrager : public DruckerPragerMaterial
+{
+public:
+  CostlyDruckerPrager(const DruckerPragerParameters &p, double cost)
+    : DruckerPragerMaterial(p)
+    , cost_(cost)
+  {}
+  double                         cost() const override { return cost_; }
+  std::unique_ptr<MaterialPoint> clone() const override { return std::make_unique<CostlyDruckerPrager>(*this); }
+
+private:
+  double cost_;
+};
+
+struct BalancedAnswer
+{
+  std::vector<double> pressures;
+  double              norm = 0;
+  unsigned int        moves = 0; ///< balance checks after which this rank owned another number of cells
+  std::vector<QuasiStaticProblem<2>::BalanceRecord> log;
+};
+
+/// The elastoplastic footing of solve(), its points under the footing (x < 1 m) 20 times as costly
+/// as the rest; with `balance`, a cost-weighted repartition after every converged step.
+BalancedAnswer solve_costly_footing(bool balance)
+{
+  FootingParameters f;
+  f.footing_width = 2, f.domain_half_width = 6, f.depth = 4, f.cells_under_footing = 4, f.refinements = 0;
+  f.final_settlement = 0.02;
+  DruckerPragerParameters p;
+  p.youngs_modulus = 2e7, p.cohesion = 1e4, p.friction_angle = p.dilatancy_angle = 25 * M_PI / 180;
+  LoadStepping s;
+  s.initial_step = s.maximum_step = 0.25;
+  LinearSolverSettings ls;
+  ls.type               = LinearSolverSettings::Type::cg_amg;
+  ls.relative_tolerance = 1e-12;
+  NewtonSettings n;
+  n.relative_tolerance = 1e-10;
+  OutputSettings o;
+  o.verbose = false;
+  QuasiStaticProblem<2> problem(MPI_COMM_WORLD, strip_footing(f, [p](const dealii::Point<2> &x) {
+                                  return std::make_unique<CostlyDruckerPrager>(p, x[0] < 1 ? 20.0 : 1.0);
+                                }), 2, n, s, ls, o);
+  BalancedAnswer a;
+  problem.on_step = [&](double t) {
+    a.pressures.push_back(footing_history_row(problem, f, t)[2]);
+    if (balance)
+      {
+        const auto owned = problem.triangulation().n_locally_owned_active_cells();
+        problem.balance_load(1.0);
+        a.moves += problem.triangulation().n_locally_owned_active_cells() != owned;
+      }
+  };
+  EXPECT_TRUE(problem.run().completed);
+  a.norm = problem.displacement_l2_norm();
+  a.log  = problem.balance_log();
+  return a;
+}
+} // namespace
+
+/// Repartitioning by measured costs moves cells, and every point's plastic history with its cell:
+/// the balanced run answers as the unbalanced one. A history lost or mixed up in the migration
+/// (state reset, states of another cell) changes the footing's plastic response by O(1).
+TEST(Parallel, CostWeightedRepartitionMovesCellsWithTheirPlasticStates)
+{
+  if (dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD) < 2)
+    GTEST_SKIP() << "repartitioning needs two ranks (fem_parallel_2_ranks)";
+  const BalancedAnswer fixed    = solve_costly_footing(false);
+  const BalancedAnswer balanced = solve_costly_footing(true);
+  ASSERT_EQ(balanced.log.size(), balanced.pressures.size()); // a check after every step
+  // The first check sees the count partition, the costly points all on one side of the cut.
+  ASSERT_FALSE(balanced.log.empty());
+  EXPECT_GT(balanced.log.front().imbalance_before, 1.3);
+  for (const auto &r : balanced.log)
+    EXPECT_LE(r.imbalance_after, r.imbalance_before * (1 + 1e-12));
+  EXPECT_LT(balanced.log.front().imbalance_after, 0.8 * balanced.log.front().imbalance_before);
+  // Later checks keep the weighted partition: the costs do not change.
+  EXPECT_LT(balanced.log.back().imbalance_before, 0.8 * balanced.log.front().imbalance_before);
+  EXPECT_GE(dealii::Utilities::MPI::max(balanced.moves, MPI_COMM_WORLD), 1u);
+  ASSERT_EQ(fixed.pressures.size(), balanced.pressures.size());
+  double max_diff = 0, max_p = 0;
+  for (std::size_t k = 0; k < fixed.pressures.size(); ++k)
+    {
+      max_diff = std::max(max_diff, std::abs(balanced.pressures[k] - fixed.pressures[k]));
+      max_p    = std::max(max_p, std::abs(fixed.pressures[k]));
+    }
+  ASSERT_GT(max_p, 1e4);
+  if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+    std::cout << "imbalance " << balanced.log.front().imbalance_before << " -> "
+              << balanced.log.front().imbalance_after << " at the first check, "
+              << balanced.log.back().imbalance_before << " at the last; footing pressure max relative "
+              << "difference balanced vs fixed partition " << max_diff / max_p << '\n';
+  // Same tolerance as SameAnswerOnOneAndSeveralRanks: the new partition sums the assembly in
+  // another order, a round-off difference that Newton (1e-10) and CG (1e-12) bound.
+  EXPECT_LT(max_diff / max_p, 1e-7);
+  EXPECT_LT(std::abs(balanced.norm / fixed.norm - 1), 1e-7);
 }

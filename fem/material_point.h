@@ -82,7 +82,8 @@ public:
 
   /// True if the latest update() answered from an approximation that was not computed in full
   /// (a DEM cell answering from its tangent for a tiny change of increment). The problem never
-  /// commits such an answer: it re-assembles with set_exact(true) first. Default: never.
+  /// commits such an answer: it re-assembles with set_exact(true) first, and if that assembly
+  /// is not converged the step goes on with exact answers only. Default: never.
   virtual bool approximate() const { return false; }
   /// While true, update() must answer exactly (no approximate answer).
   virtual void set_exact(bool) {}

@@ -625,9 +625,13 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
     setup();
   current_residuals_.clear();
   last_trial_failure_.clear();
+  set_exact(false); // approximate answers are allowed again (a failed re-check ends them for its step)
   const bool full_newton = newton_.tangent == NewtonSettings::Tangent::consistent;
   dealii::TrilinosWrappers::MPI::Vector du(owned_dofs_, communicator_), previous(solution_owned_);
   double r_prev = std::numeric_limits<double>::infinity(), r_first = 0;
+  // The last residual of exact material answers only (MaterialPoint::approximate) in this step.
+  double r_prev_exact = std::numeric_limits<double>::infinity();
+  bool   approximate  = false;
   AndersonMixer<dealii::TrilinosWrappers::MPI::Vector> mixer(newton_.acceleration_memory);
   bool after_corner = false;
   for (const double b : problem_.breakpoints)
@@ -686,33 +690,42 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
               // At the noise floor: ||r|| is under the stagnation bound
               // (NewtonSettings::stagnation_tolerance) and this iteration gained less than
               // stagnation_gain, or the step has spent its iteration budget.
-              const auto stagnated = [&](double res) {
+              const auto stagnated = [&](double res, double before) {
                 const bool budget_spent = newton_.accept_after_iterations > 0 && it >= newton_.accept_after_iterations;
                 return res <= newton_.stagnation_tolerance * force_scale_ &&
-                       (budget_spent || (it >= 2 && res > (1.0 - newton_.stagnation_gain) * r_prev));
+                       (budget_spent || (it >= 2 && res > (1.0 - newton_.stagnation_gain) * before));
               };
-              if ((r <= tol || stagnated(r)) && any_approximate())
+              bool at_floor = stagnated(r, r_prev);
+              approximate   = any_approximate();
+              if ((r <= tol || at_floor) && approximate)
                 {
                   // Converged on approximate material answers: confirm with exact updates only
                   // (points whose answer was exact reuse it), so that no approximation is ever
-                  // committed. If the confirmation fails, Newton goes on from the exact state.
+                  // committed. If the confirmation fails, Newton goes on from the exact state
+                  // with exact answers only: the approximate and the exact material need not
+                  // share an equilibrium, and alternating between them need not converge.
                   pcout_ << "    Newton " << std::setw(2) << it << "  |r| = " << std::scientific
                          << std::setprecision(3) << r << "  (approximate answers; exact re-check)"
                          << std::defaultfloat << '\n';
                   ++rechecks_;
                   set_exact(true);
                   r = assemble(t_new, with_matrix);
-                  set_exact(false);
+                  approximate = false;
                   tol = std::max(newton_.absolute_tolerance, newton_.relative_tolerance * force_scale_);
-                  if (!(r <= tol || stagnated(r)))
+                  // At the noise floor only against an earlier exact residual of the step: that
+                  // the exact answers miss more than the approximate ones is no sign of noise.
+                  at_floor = stagnated(r, r_prev_exact);
+                  if (!(r <= tol || at_floor))
                     ++failed_rechecks_;
+                  else
+                    set_exact(false);
                 }
               current_residuals_.push_back(r);
               if (it == 1)
                 r_first = r;
               pcout_ << "    Newton " << std::setw(2) << it << "  |r| = " << std::scientific
                      << std::setprecision(3) << r << "  (tol " << tol << ")" << std::defaultfloat << '\n';
-              const bool accept_at_floor = !(r <= tol) && stagnated(r);
+              const bool accept_at_floor = !(r <= tol) && at_floor;
               if (accept_at_floor)
                 {
                   ++stagnation_accepts_;
@@ -768,7 +781,11 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
           solution_owned_ += du;
           solution_ = solution_owned_;
           if (it >= 1)
-            r_prev = r;
+            {
+              r_prev = r;
+              if (!approximate)
+                r_prev_exact = r;
+            }
         }
     }
   catch (const dealii::SolverControl::NoConvergence &e)

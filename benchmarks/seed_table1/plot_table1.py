@@ -122,6 +122,7 @@ def main():
     result["kappa_N_per_m"] = tab["kappa_N_per_m"]
     result["w_saturated"] = tab["w_saturated"]
     result["shear_zone"] = {k: tab_zone[k] for k, _ in KEYS}
+    result["shear_zone"]["kappa_N_per_m"] = tab_zone["kappa_N_per_m"]
     result["paper"] = PAPER
     result["mode"] = runs["mode"]
     result["n_grains"] = runs["n_grains_box"]
@@ -130,6 +131,7 @@ def main():
                              "one_box_run_mean": float(np.mean([r["wall_s"] for r in runs["box"] if "wall_s" in r]))}
     if tab_per:
         result["periodic"] = {k: tab_per[k] for k, _ in KEYS}
+        result["periodic"]["kappa_N_per_m"] = tab_per["kappa_N_per_m"]
         result["periodic"]["by_water_content"] = tab_per["by_water_content"]
     result["stress_convention"] = "tau, sigma_n, c compression/resistance positive (soil mechanics)"
     tmp = os.path.join(res_dir, "." + pre + ".json.tmp")
@@ -216,6 +218,13 @@ def main():
         if tab_per:
             row += " %.3g |" % tab_per[k]
         lines.append(row)
+    # kappa is not in Table 1: 0.200 N/m is the value that reproduces its c_th row from its own
+    # other rows (physics-notes section 4)
+    row = "| kappa (N/m) | 0.200 (from c_th) | %.4f | %s | %.4f |" % (
+        tab["kappa_N_per_m"], rel(tab["kappa_N_per_m"], 0.2), tab_zone["kappa_N_per_m"])
+    if tab_per:
+        row += " %.4f |" % tab_per["kappa_N_per_m"]
+    lines.append(row)
     lines += ["", "z, phi, kappa are the means over the three runs at the largest water content (w = %g %%), "
               "at the end of shearing; tan phi is the mean of the five fits (the paper finds phi independent "
               "of w); c_m is the cohesion at the largest w; c_th = (3/(2 pi)) tan(phi) kappa s phi z / <D> "

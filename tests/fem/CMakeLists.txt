@@ -3,6 +3,8 @@ meniscus_add_gtest(fem_materials LABELS unit SOURCES test_fem_materials.cc LIBS 
 deal_ii_setup_target(fem_materials)
 meniscus_add_gtest(fem_anderson LABELS unit SOURCES test_fem_anderson.cc LIBS fem)
 deal_ii_setup_target(fem_anderson)
+meniscus_add_gtest(fem_approximate LABELS unit SOURCES test_fem_approximate.cc LIBS fem)
+deal_ii_setup_target(fem_approximate)
 meniscus_add_gtest(fem_elastic LABELS unit SOURCES test_fem_elastic.cc LIBS fem)
 deal_ii_setup_target(fem_elastic)
 meniscus_add_gtest(fem_plastic LABELS regression SOURCES test_fem_plastic.cc LIBS fem)

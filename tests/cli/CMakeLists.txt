@@ -11,3 +11,7 @@ set_tests_properties(rve_examples PROPERTIES LABELS "regression")
 # summary.json's eq. 5 measures against an independent evaluation from the run's history.
 add_test(NAME rve_micromechanics COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rve_micromechanics.sh $<TARGET_FILE:meniscus>)
 set_tests_properties(rve_micromechanics PROPERTIES LABELS "regression")
+# meniscus shear-box end to end on a reduced examples/shear_box/quick.prm (400 grains, 1 mm).
+add_test(NAME shear_box_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/shear_box_run.sh $<TARGET_FILE:meniscus>
+                                    ${PROJECT_SOURCE_DIR}/examples/shear_box/quick.prm)
+set_tests_properties(shear_box_run PROPERTIES LABELS "regression")

@@ -120,6 +120,14 @@ expect 2 "snapshot points = '0.01, abc': 'abc' is not a finite number" -- "$meni
 expect 2 "snapshot points: a point with 3 coordinates in a 2D problem" -- "$meniscus" bvp "$(p snap2.prm "set output directory = $work/lp\nsubsection Material\n  set material = dem\nend\nsubsection Output\n  set snapshot points = 0.01, 0.02, 0\n  set snapshot steps = 1\nend\n")"
 expect 2 "snapshot points are given with material = drucker-prager; allowed: only with material = dem" -- "$meniscus" bvp "$(p snap3.prm "set output directory = $work/lp\nsubsection Output\n  set snapshot points = 0.01, 0.02\n  set snapshot steps = 1\nend\n")"
 expect 2 "snapshot points = '0.01, 0.02' with no snapshot steps" -- "$meniscus" bvp "$(p snap4.prm "set output directory = $work/lp\nsubsection Material\n  set material = dem\nend\nsubsection Output\n  set snapshot points = 0.01, 0.02\nend\n")"
+# The shear box (meniscus shear-box): misspelt entry, value out of range, diameters in the wrong
+# order; each refusal names the entry and the value, and an earlier summary stays.
+expect 0 "normal stress" -- "$meniscus" shear-box --print-parameters
+mkdir -p "$work/box" && echo '{"earlier": true}' > "$work/box/summary.json"
+expect 2 "Line <3>.*normal stres" -- "$meniscus" shear-box "$(p box1.prm "set output directory = $work/box\nsubsection Shear box\n  set normal stres = 300\nend\n")"
+expect 2 "^        normal stress$" -- "$meniscus" shear-box "$(p box2.prm "set output directory = $work/box\nsubsection Shear box\n  set normal stress = -300\nend\n")"
+expect 2 "minimum diameter = 0.003000 m exceeds maximum diameter = 0.002500 m" -- "$meniscus" shear-box "$(p box3.prm "set output directory = $work/box\nsubsection Shear box\n  set minimum diameter = 0.003\nend\n")"
+grep -q earlier "$work/box/summary.json" || { echo "FAIL: earlier shear-box summary.json overwritten by a refused run"; fails=$((fails+1)); }
 
 echo "$fails failure(s)"
 [ "$fails" = 0 ]

@@ -146,6 +146,13 @@ io::Json spread(const std::vector<double> &r)
   return j;
 }
 
+/// The line of the table for such a record: "variant N   what: median (10 % to 90 %)".
+void print_spread(bool wet, std::size_t n, const char *what, const std::vector<double> &r)
+{
+  std::printf("%-6s %6zu   %s: median %.3f (10 %% to 90 %%: %.3f to %.3f)\n", wet ? "wet" : "dry", n, what, median(r),
+              quantile(r, 0.1), quantile(r, 0.9));
+}
+
 /// Cost per particle-step of `big` over `small` (or of one scene under two settings) with the
 /// two cells interleaved finely: chunks of
 /// 1000 steps of each in turn (both restarted from their warmed-up states every 10000 steps),
@@ -241,8 +248,7 @@ int main(int argc, char **argv)
       PeriodicCell whole_list = sc.warm;
       whole_list.near_margin_fraction = 1e9;
       const std::vector<double> near = interleaved_ratios(whole_list, sc.warm, 10);
-      std::printf("%-6s %6zu   near-pair list over the whole-list scan: median %.3f (10 %% to 90 %%: %.3f to %.3f)\n",
-                  sc.wet ? "wet" : "dry", sc.n, median(near), quantile(near, 0.1), quantile(near, 0.9));
+      print_spread(sc.wet, sc.n, "near-pair list over the whole-list scan", near);
       // Without friction (every packing's compression) the kernel leaves out the spins, springs
       // and torques: against the full kernel at a friction too small to matter (1e-100, whose
       // tangential forces are below the normal forces' round-off), the same scene otherwise.
@@ -250,8 +256,7 @@ int main(int argc, char **argv)
       frictionless.material.friction = 0.0;
       full.material.friction         = 1e-100;
       const std::vector<double> fr = interleaved_ratios(full, frictionless, 10);
-      std::printf("%-6s %6zu   frictionless kernel over the full one: median %.3f (10 %% to 90 %%: %.3f to %.3f)\n",
-                  sc.wet ? "wet" : "dry", sc.n, median(fr), quantile(fr, 0.1), quantile(fr, 0.9));
+      print_spread(sc.wet, sc.n, "frictionless kernel over the full one", fr);
       io::Json j;
       j.set("variant", sc.wet ? "wet" : "dry");
       j.set("frictionless_kernel_cost_over_full", spread(fr));

@@ -631,7 +631,6 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
   double r_prev = std::numeric_limits<double>::infinity(), r_first = 0;
   // The last residual of exact material answers only (MaterialPoint::approximate) in this step.
   double r_prev_exact = std::numeric_limits<double>::infinity();
-  bool   approximate  = false;
   AndersonMixer<dealii::TrilinosWrappers::MPI::Vector> mixer(newton_.acceleration_memory);
   bool after_corner = false;
   for (const double b : problem_.breakpoints)
@@ -666,6 +665,7 @@ bool QuasiStaticProblem<dim>::solve_step(double t_new)
             make_constraints(t_new, true); // the prescribed values are in place from here on
           const bool with_matrix = it == first || full_newton;
           double     r           = assemble(t_new, with_matrix);
+          bool       approximate = false; // whether r (as finally assembled) holds approximate answers
           // Under the noise-floor bound a rise of ||r|| is noise: no backtracking there.
           const bool in_noise_band = r <= newton_.stagnation_tolerance * force_scale_;
           if (it >= 2 && newton_.line_search && r > (1 - 1e-4) * r_prev && !in_noise_band)

@@ -6,7 +6,8 @@
 #   fem_scaling      assembly and solve time per Newton iteration, 1e4 and 1e5 dofs, 1 and 2 ranks
 #   seed_table1      the seed paper's 15-run shear-box campaign (+ periodic cell); --quick: small
 #   speed_vs_error   every fidelity knob of the cell test against its error, Pareto charts, report
-#   speed_vs_error_multiscale   the knobs of the coupled wet biaxial (main job) against a reference
+#   speed_vs_error_multiscale   the knobs of the coupled wet biaxial (main job) against a reference;
+#                               --refinement: the reference against each knob one notch finer
 #   speed_vs_error_skipping     step skipping on a DEM footing: thresholds against wall time
 #   biaxial_512      the multiscale comparison case (512 DEM cells, 100 load steps) on 2 ranks
 #   biaxial_512_mass_scaling   the same case with mass scaling and relaxation windows of 50 (faster)
@@ -18,7 +19,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 name="${1:-}"
-[ -n "$name" ] || { sed -n '2,14p' "$0"; exit 2; }
+[ -n "$name" ] || { sed -n '2,15p' "$0"; exit 2; }
 shift
 scripts/setup.sh >/dev/null
 mkdir -p benchmarks/results
@@ -52,5 +53,5 @@ case "$name" in
     /usr/bin/python3 benchmarks/speed_vs_error/multiscale.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
   speed_vs_error_skipping)
     /usr/bin/python3 benchmarks/speed_vs_error/skipping.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
-  *) echo "unknown benchmark '$name'"; sed -n '2,14p' "$0"; exit 2 ;;
+  *) echo "unknown benchmark '$name'"; sed -n '2,15p' "$0"; exit 2 ;;
 esac

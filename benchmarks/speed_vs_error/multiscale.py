@@ -18,10 +18,11 @@ The naive scheme of issue 7: every Gauss point runs its cell in every Newton ite
 reuse of unchanged increments, no tangent answers) and every update relaxes for a fixed number
 of DEM steps (tolerances 0, so 'maximum relax steps' always run).
 
-Usage: multiscale.py MENISCUS OUTDIR [--jobs N] [--work DIR]   (two runs at a time by default;
-wall_s is each run's own wall time from its summary.json; --work re-uses the runs DIR holds)
-Writes OUTDIR/speed_vs_error_multiscale.json (each setting with wall_s and error),
-speed_vs_error_multiscale.md and speed_vs_error_multiscale.png.
+Usage: multiscale.py MENISCUS OUTDIR [--jobs N] [--work DIR] [--refinement]   (two runs at a time
+by default; wall_s is each run's own wall time from its summary.json; --work re-uses the runs DIR
+holds). Writes OUTDIR/speed_vs_error_multiscale.json (each setting with wall_s and error),
+speed_vs_error_multiscale.md and speed_vs_error_multiscale.png; with --refinement, only the
+truth and its refinements (REFINED_TRUTH): speed_vs_error_multiscale_refinement.json, .md, .png.
 """
 import concurrent.futures
 import csv
@@ -81,7 +82,9 @@ def step(v):
 KNOBS = {
     "inertial_number": [(v, {("DEM cells", "inertial number"): v}) for v in ("2.5e-3", "5e-3")],
     "relax_stress_tolerance": [(v, {("DEM cells", "relax stress tolerance"): v}) for v in ("3e-3", "1e-2")],
-    "time_step_factor": [(v, {("DEM cells/Numerics", "time step factor"): v}) for v in ("0.2", "0.05")],
+    # the updates' time step; until 2026-12-21 this knob set the Numerics 'time step factor', which
+    # also prepares the packings (other samples): the committed rows of 2026-12-16 are of that kind
+    "time_step_factor": [(v, {("DEM cells", "update time step factor"): v}) for v in ("0.2", "0.05")],
     "newton_tolerance": [(v, {("Newton", "relative tolerance"): v}) for v in ("1e-2", "5e-3")],
     "load_step": [(v, step(v)) for v in ("0.2", "0.05")],
     "tangent": [(v, {("DEM cells", "tangent"): v}) for v in ("network", "perturbation", "scaled-network")],
@@ -157,6 +160,26 @@ AROUND_TRUTH = {
     "skip_strain_tolerance": ["1e-3"],
     "mass_scaling": ["true"],
     "relax_window": ["50"],
+}
+
+
+# The refinement study of the truth itself: each DEM and load-stepping knob one notch finer than
+# the truth's, the others at the truth's. The truth's distance to these runs is its own error in
+# that knob (the sweeps above only show how the error falls toward it). Newton is not refined:
+# the cells' relaxation noise (~1e-3 of p) is what bounds its tolerance (biaxial_wet.prm).
+REFINED_TRUTH = {
+    "inertial_number": ("6.25e-4", {("DEM cells", "inertial number"): "6.25e-4"}),
+    "relax_stress_tolerance": ("3e-4", {("DEM cells", "relax stress tolerance"): "3e-4",
+                                        ("DEM cells", "maximum relax steps"): "18000"}),
+    # the updates' time step ('update time step factor'; the Numerics one also prepares the
+    # packings). The relaxation window and its cap are counted in DEM steps: the finer step keeps
+    # them in physical time (twice the steps), or the refinement would also relax the cells less.
+    "time_step_factor": ("0.05", {("DEM cells", "update time step factor"): "0.05",
+                                  ("DEM cells", "relax window"): "200", ("DEM cells", "maximum relax steps"): "12000"}),
+    # not a refinement: the Numerics time step factor also prepares the packing library, so this
+    # run has other packings (the sampling of 8 cells, not a numerical error)
+    "preparation_time_step_factor": ("0.05", {("DEM cells/Numerics", "time step factor"): "0.05"}),
+    "load_step": ("0.05", step("0.05")),
 }
 
 
@@ -274,8 +297,77 @@ def command_line(study):
     return meniscus, outdir, jobs, work
 
 
+def refinement(meniscus, outdir, jobs, work):
+    """The truth against each of its refinements (REFINED_TRUTH), on the same packings; writes
+    speed_vs_error_multiscale_refinement.json, .md and a chart of the curves."""
+    cases = [("truth", "truth", "", TRUTH)] + [
+        (f"refined_{knob}_{value}", "refined:" + knob, value, {**TRUTH, **ov}) for knob, (value, ov) in REFINED_TRUTH.items()]
+    t0 = time.time()
+    with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = {name: pool.submit(run, meniscus, work, name, ov) for name, _, _, ov in cases}
+        done = {name: f.result() for name, f in futures.items()}
+    truth = done["truth"]
+    rows = []
+    for name, knob, value, _ in cases[1:]:
+        r = done[name]
+        # the truth's error, measured against the finer run (the finer run is the reference here)
+        l2, peak, final = errors(truth["curve"], r["curve"])
+        # A finer run that stopped early has a peak to compare with only if it got past the
+        # truth's peak and its own largest deviator is not where it stopped; its L2 and end
+        # errors cover the range it reached.
+        q = [v for _, v in r["curve"]]
+        truth_peak_strain = max(truth["curve"], key=lambda p: p[1])[0]
+        peaked = r["completed"] or (r["curve"][-1][0] > truth_peak_strain and q.index(max(q)) < len(q) - 1)
+        rows.append({"name": name, "knob": knob, "value": value, "wall_s": r["wall_s"],
+                     "truth_peak_error": peak if peaked else None, "truth_l2_error": l2, "truth_final_error": final,
+                     "peak_deviator_Pa": max(q for _, q in r["curve"]), "completed": r["completed"],
+                     "final_axial_strain": r["curve"][-1][0], "steps": r["steps"], "cutbacks": r["cutbacks"],
+                     "newton_iterations": r["newton_iterations"], "curve": r["curve"]})
+    data = {"problem": "refinement of the truth of speed_vs_error_multiscale (examples/bvp/biaxial_wet.prm with "
+                       "the truth's settings): each knob one notch finer, the others at the truth's",
+            "error_definition": "the truth's errors against each finer run: relative error of the peak deviator "
+                                "(truth_peak_error), relative L2 of q(axial strain) over the common range over the "
+                                "finer run's peak (truth_l2_error), the deviator at the end of the common range "
+                                "(truth_final_error)",
+            "truth": {"wall_s": truth["wall_s"], "peak_deviator_Pa": max(q for _, q in truth["curve"]),
+                      "completed": truth["completed"], "steps": truth["steps"], "curve": truth["curve"]},
+            "jobs": jobs, "sum_of_run_wall_s": truth["wall_s"] + sum(r["wall_s"] for r in rows), "results": rows}
+    os.makedirs(outdir, exist_ok=True)
+    path = os.path.join(outdir, "speed_vs_error_multiscale_refinement.json")
+    write_atomic(path, json.dumps(data, indent=1))
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ax.plot(*zip(*truth["curve"]), "k-", lw=2, label="truth")
+    for r in rows:
+        ax.plot(*zip(*r["curve"]), "--", lw=1, label="%s %s" % (r["knob"], r["value"]))
+    ax.set_xlabel("axial strain [-] (compression positive)")
+    ax.set_ylabel("deviator q = sigma_1 - sigma_3 [Pa] (compression positive)")
+    ax.set_title("wet biaxial (8 DEM cells): the truth and its refinements")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(outdir, "speed_vs_error_multiscale_refinement.png"), dpi=120)
+    plt.close(fig)
+    md = ["# Refinement of the multiscale truth", "", data["problem"] + ".", "",
+          "Error: " + data["error_definition"] + ". wall_s: one run on one rank, %d runs side by side "
+          "(benchmarks/speed_vs_error/multiscale.py --refinement)." % jobs, "",
+          "Truth: peak deviator %.1f Pa at %.4g axial strain, %.0f s. A finer run that stopped early (Newton "
+          "could not meet its tolerance and the step fell below the minimum) has its peak compared only if it "
+          "got past the truth's peak and turned down." % (
+              data["truth"]["peak_deviator_Pa"], max(truth["curve"], key=lambda p: p[1])[0], truth["wall_s"]), "",
+          "![refinement](speed_vs_error_multiscale_refinement.png)", "",
+          "| finer knob | value | wall_s | its peak q [Pa] | truth's peak error | truth's L2 error | truth's end error | steps | complete |",
+          "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        md.append(f"| {r['knob'][len('refined:'):]} | {r['value']} | {r['wall_s']:.0f} | {r['peak_deviator_Pa']:.1f} | "
+                  f"{'-' if r['truth_peak_error'] is None else format(r['truth_peak_error'], '.4f')} | {r['truth_l2_error']:.4f} | {r['truth_final_error']:.4f} | {r['steps']} | "
+                  f"{'yes' if r['completed'] else 'no (' + format(r['final_axial_strain'], '.4f') + ')'} |")
+    write_atomic(os.path.join(outdir, "speed_vs_error_multiscale_refinement.md"), "\n".join(md) + "\n")
+    print(f"wrote {path} ({time.time() - t0:.0f} s)")
+
+
 def main():
     meniscus, outdir, jobs, work = command_line("multiscale")
+    if "--refinement" in sys.argv:
+        return refinement(meniscus, outdir, jobs, work)
     cases = [("truth", "truth", "", TRUTH), ("default", "default", "", {})]
     for knob, values in KNOBS.items():
         for value, overrides in values:
@@ -421,6 +513,9 @@ def report(data, outdir):
                "the error of one knob without the default's other approximations.", "",
                "![pareto](speed_vs_error_multiscale_reference.png)", ""]
         md += table(ref_rows, ref_front, ref_front_l2)
+    if os.path.exists(os.path.join(outdir, "speed_vs_error_multiscale_refinement.md")):
+        md += ["", "The truth against each knob one notch finer (its own error, `--refinement`): "
+               "[speed_vs_error_multiscale_refinement.md](speed_vs_error_multiscale_refinement.md)."]
     write_atomic(os.path.join(outdir, "speed_vs_error_multiscale.md"), "\n".join(md) + "\n")
 
 

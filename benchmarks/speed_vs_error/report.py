@@ -2,8 +2,10 @@
 """Speed-against-error report of benchmarks/results/speed_vs_error.json.
 
 Writes, next to the JSON: speed_vs_error_<problem>.png (a Pareto chart per problem: wall time
-of one cell test against its error, every setting, the default marked, the Pareto front drawn)
-and speed_vs_error.md (the tables, the noise floor, which settings are on the front).
+of one cell test against its error, every setting, the default marked, the Pareto front drawn),
+speed_vs_error_<problem>_curves.png (the reference's tau(gamma), its refinements' and the
+default's) and speed_vs_error.md (the tables, the noise floor, which settings are on the front,
+the refinement of the reference).
 Usage: report.py RESULTS.json OUTDIR
 """
 import json
@@ -36,6 +38,41 @@ def pareto(points):
     return sorted(front, key=lambda i: points[i][0])
 
 
+def resolved_pareto(points, floor):
+    """Indices of the points that no other point beats by more than the noise floor: a point is
+    dominated only by one at most as slow whose error is lower by more than `floor` (differences
+    below the floor are not resolved by the ensemble, so they rank nothing)."""
+    return sorted((i for i, (t, e) in enumerate(points)
+                   if not any(t2 <= t and e2 < e - floor for j, (t2, e2) in enumerate(points) if j != i)),
+                  key=lambda i: points[i][0])
+
+
+def plot_curves(rows, prob, outdir, d_gamma=0.0025):
+    """tau(gamma) of the reference, of its refinements and of the default: the curves the errors
+    are measured on."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for r in rows:
+        if r["knob"] == "reference":
+            style = dict(color="k", lw=2.0, label="reference")
+        elif r["knob"].startswith("refined:"):
+            style = dict(lw=1.0, ls="--", label="%s %g" % (r["knob"], r["value"]))
+        elif r["knob"] == "default":
+            style = dict(color="r", lw=1.2, label="default setting")
+        else:
+            continue
+        tau = r.get("tau_Pa", [])
+        ax.plot([(k + 1) * d_gamma for k in range(len(tau))], tau, **style)
+    ax.set_xlabel("shear strain gamma [-]")
+    ax.set_ylabel("shear stress tau [Pa] (mean of 3 packings)")
+    ax.set_title("simple shear at 300 Pa, %s" % prob)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    png = "speed_vs_error_%s_curves.png" % prob
+    fig.savefig(os.path.join(outdir, png), dpi=120)
+    plt.close(fig)
+    return png
+
+
 def main():
     data = json.load(open(sys.argv[1]))
     outdir = sys.argv[2]
@@ -43,11 +80,13 @@ def main():
     problems = sorted({r["problem"] for r in rows}, key=lambda p: (p != "dry", p))
     md = ["# Speed against error: the cell test", "", data["scene"] + ".", "",
           "Error: " + data["error_definition"] + ". Every setting is the mean curve of three packings; "
-          "wall_s is the cost of one cell test on one core of this shared 2-core machine.", ""]
+          "wall_s is the cost of one cell test on one core of this shared 2-core machine (%d tests at a time; "
+          "the whole campaign took %.0f s)." % (data.get("jobs", 1), data.get("campaign_wall_s", float("nan"))), ""]
     for prob in problems:
         # A point that is its own reference (the largest cell) has error 0 by definition.
         sel = [r for r in rows if r["problem"] == prob and r["knob"] not in ("reference", "noise_floor")
-               and r["error"] > 0.0]
+               and not r["knob"].startswith("refined:") and r["error"] > 0.0]
+        refined = [r for r in rows if r["problem"] == prob and r["knob"].startswith("refined:")]
         floor = [r for r in rows if r["problem"] == prob and r["knob"] == "noise_floor"]
         ref = [r for r in rows if r["problem"] == prob and r["knob"] == "reference"]
         # Cell size is measured against another reference (the largest cell): it goes on the
@@ -55,6 +94,7 @@ def main():
         numeric = [r for r in sel if r["knob"] != "particles_per_cell"]
         pts = [(r["wall_s"], max(r["error"], 1e-4)) for r in numeric]
         front = pareto(pts)
+        resolved = resolved_pareto(pts, floor[0]["error"]) if floor else front
         fig, ax = plt.subplots(figsize=(6.4, 4.6))
         knobs = sorted({r["knob"] for r in sel})
         markers = dict(zip(knobs, "osD^v<>p"))
@@ -83,7 +123,8 @@ def main():
         fig.savefig(os.path.join(outdir, png), dpi=120)
         plt.close(fig)
 
-        md += ["## %s" % prob, "", "![%s](%s)" % (prob, png), ""]
+        curves_png = plot_curves([r for r in rows if r["problem"] == prob], prob, outdir)
+        md += ["## %s" % prob, "", "![%s](%s)" % (prob, png), "", "![%s curves](%s)" % (prob, curves_png), ""]
         if ref:
             md.append("Reference: peak tau %.1f Pa, residual tau %.1f Pa, %.1f s per cell test." %
                       (ref[0]["peak_tau_Pa"], ref[0]["residual_tau_Pa"], ref[0]["wall_s"]))
@@ -91,14 +132,37 @@ def main():
             md.append("Noise floor (default setting, three other packings, against the default's three): "
                       "L2 %.3f, peak %.3f, residual %.3f." %
                       (floor[0]["error"], floor[0]["error_peak"], floor[0]["error_residual"]))
-        md += ["", "| knob | value | wall_s | L2 error | peak error | residual error | peak tau [Pa] | Pareto |",
-               "|---|---|---|---|---|---|---|---|"]
+        if refined:
+            md += ["", "Refinement of the reference (each knob one notch finer than the reference, the others at it, "
+                   "against the reference): the reference's own error in that knob. Differences below the noise "
+                   "floor are not resolved.", "",
+                   "| knob | value | wall_s | L2 | peak | residual | peak tau [Pa] |", "|---|---|---|---|---|---|---|"]
+            for r in refined:
+                md.append("| %s | %g | %.2f | %.3f | %.3f | %.3f | %.1f |" % (
+                    r["knob"][len("refined:"):], r["value"], r["wall_s"], r["error"], r["error_peak"],
+                    r["error_residual"], r["peak_tau_Pa"]))
+        if floor:
+            above = [r for r in numeric if r["error"] > floor[0]["error"]]
+            md += ["", "Above the noise floor of %.3f in L2: %s. The stiffness-number rows run packings "
+                   "prepared with their own stiffness, so their errors include the sampling of other packings "
+                   "(near the floor even without any numerical error), as the particles-per-cell rows do." % (
+                       floor[0]["error"], ", ".join("%s %g (%.3f)" % (r["knob"], r["value"], r["error"]) for r in above)
+                       if above else "none")]
+        md += ["", "Pareto: no other setting is both at most as fast and of lower L2 error. Pareto (resolved): no "
+               "other setting is at most as slow with an L2 error lower by more than the noise floor.", "",
+               "| knob | value | wall_s | L2 error | peak error | residual error | peak tau [Pa] | Pareto | Pareto (resolved) |",
+               "|---|---|---|---|---|---|---|---|---|"]
         on_front = {id(numeric[i]) for i in front}
+        on_resolved = {id(numeric[i]) for i in resolved}
         for r in sel:
-            md.append("| %s%s | %g | %.2f | %.3f | %.3f | %.3f | %.1f | %s |" % (
-                r["knob"], " (default value)" if r["default"] and r["knob"] != "default" else "", r["value"], r["wall_s"], r["error"],
+            other = "(vs largest cell)" if r["knob"] == "particles_per_cell" else ""
+            md.append("| %s%s%s | %g | %.2f | %.3f | %.3f | %.3f | %.1f | %s | %s |" % (
+                r["knob"], " (default value)" if r["default"] and r["knob"] != "default" else "",
+                " (*)" if "wall_s_from" in r else "", r["value"], r["wall_s"], r["error"],
                 r["error_peak"], r["error_residual"], r["peak_tau_Pa"],
-                "yes" if id(r) in on_front else ("(vs largest cell)" if r["knob"] == "particles_per_cell" else "")))
+                "yes" if id(r) in on_front else other, "yes" if id(r) in on_resolved else other))
+        if any("wall_s_from" in r for r in sel):
+            md += ["", "(*) wall_s from " + next(r["wall_s_from"] for r in sel if "wall_s_from" in r) + "."]
         md.append("")
     path = os.path.join(outdir, "speed_vs_error.md")
     write_atomic(path, "\n".join(md) + "\n")

@@ -44,7 +44,9 @@ def surrogate(ratio, steps="4"):
             ("DEM cells", "surrogate cohesion"): "0", ("DEM cells", "maximum skipped steps"): steps}
 
 
-# name -> (knob, value, overrides)
+# name -> (knob, value, overrides). DEFAULT is the example's own setting (footing_dem_dry.prm sets
+# no skipping and no surrogate): it is the reference of this study.
+DEFAULT = "off"
 CASES = {
     "off": ("reference", "off", {}),
     "error_3e-3": ("skip error tolerance", "3e-3", skip("1e-3", "3e-3")),
@@ -120,6 +122,12 @@ def report(data, outdir):
     for r, (t, e) in zip(rows, pts):
         ax.scatter([t], [e], marker="s" if r["name"] == "off" else "o", s=60 if r["name"] == "off" else 30)
         ax.annotate(r["name"], (t, e), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    d = [(t, e) for r, (t, e) in zip(rows, pts) if r["name"] == DEFAULT]
+    ax.scatter([t for t, _ in d], [e for _, e in d], s=200, facecolors="none", edgecolors="r", lw=2,
+               label="the example's default (the reference: error 0, drawn at 1e-4)")
+    fr = sorted(((t, e) for r, (t, e) in zip(rows, pts) if r["name"] in front))
+    ax.plot([t for t, _ in fr], [e for _, e in fr], "k--", lw=0.8, label="Pareto front")
+    ax.legend(fontsize=7)
     ax.set_yscale("log")
     ax.set_xlabel("wall time of the run [s] (one rank)")
     ax.set_ylabel("relative L2 error of the footing pressure [-]")
@@ -132,6 +140,8 @@ def report(data, outdir):
           f"Error: {data['error_definition']}. Runs two at a time on this shared 2-core machine, one rank "
           "each: compare wall times as ratios within the campaign (benchmarks/speed_vs_error/skipping.py).", "",
           "![pareto](speed_vs_error_skipping.png)", "",
+          f"The example's default is `{DEFAULT}` (skipping and surrogate off): the reference itself, on the front "
+          "by definition; every other setting trades its error for wall time.", "",
           "| setting | knob | value | wall_s | wall / reference | error (L2) | final pressure error | cell updates | "
           "point-steps skipped (of 1920) | surrogate answers | forced re-checks | their miss: median / max | "
           "Newton its | front |",
@@ -139,7 +149,7 @@ def report(data, outdir):
     for r in rows:
         miss = ("" if r["forced_recheck_error_median"] is None else
                 f"{r['forced_recheck_error_median']:.4f} / {r['forced_recheck_error_max']:.4f}")
-        md.append(f"| {r['name']} | {r['knob']} | {r['value']} | {r['wall_s']:.1f} | {r['wall_s'] / off['wall_s']:.2f} | "
+        md.append(f"| {r['name']}{' (default)' if r['name'] == DEFAULT else ''} | {r['knob']} | {r['value']} | {r['wall_s']:.1f} | {r['wall_s'] / off['wall_s']:.2f} | "
                   f"{r['error']:.4f} | {r['final_pressure_error']:.4f} | {r['cell_updates']} | "
                   f"{r['point_steps_skipped']} | {r['surrogate_answers']} | {r['forced_rechecks']} | {miss} | "
                   f"{r['newton_iterations']} | "

@@ -55,7 +55,7 @@ struct Setting
 {
   std::size_t   n_grains        = 400;
   double        inertial_number = 2e-3;
-  double        dt_factor       = 0.1;
+  double        dt_factor       = 0.3; // 0.1 until 2026-12-21 (row default+time_step_factor)
   double        stiffness_number = 2e3;
   std::uint64_t seed            = 1;
   bool          wet             = false;
@@ -372,11 +372,12 @@ int main(int argc, char **argv)
       d.wet     = wet;
       const std::size_t dflt = add({problem, "default", 0.0, true, d, 1, truth});
       add({problem, "noise_floor", 0.0, false, d, 1 + n_packings, dflt});
-      // Candidate defaults: the default with one knob at the coarser value whose error (with the
-      // others at the reference) is within the noise floor.
-      Setting coarse_step = d;
-      coarse_step.dt_factor = 0.3;
-      add({problem, "default+time_step_factor", 0.3, false, coarse_step, 1, truth});
+      // The default with one knob changed: the time step of the default until 2026-12-21, and
+      // the coarser inertial number whose error (with the others at the reference) is within
+      // the noise floor (a candidate).
+      Setting fine_step = d;
+      fine_step.dt_factor = 0.1;
+      add({problem, "default+time_step_factor", 0.1, false, fine_step, 1, truth});
       Setting fast_rate = d;
       fast_rate.inertial_number = 8e-3;
       add({problem, "default+inertial_number", 8e-3, false, fast_rate, 1, truth});

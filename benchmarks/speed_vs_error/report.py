@@ -62,12 +62,17 @@ def plot_curves(rows, prob, outdir, d_gamma=0.0025):
             continue
         tau = r.get("tau_Pa", [])
         ax.plot([(k + 1) * d_gamma for k in range(len(tau))], tau, **style)
-    ax.set_xlabel("shear strain gamma [-]")
-    ax.set_ylabel("shear stress tau [Pa] (mean of 3 packings)")
+    return save_chart(fig, ax, "shear strain gamma [-]", "shear stress tau [Pa] (mean of 3 packings)", prob,
+                      outdir, "speed_vs_error_%s_curves.png" % prob)
+
+
+def save_chart(fig, ax, xlabel, ylabel, prob, outdir, png):
+    """Labels, title and legend of a chart of problem `prob`, written to OUTDIR/png; returns png."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.set_title("simple shear at 300 Pa, %s" % prob)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    png = "speed_vs_error_%s_curves.png" % prob
     fig.savefig(os.path.join(outdir, png), dpi=120)
     plt.close(fig)
     return png
@@ -114,14 +119,8 @@ def main():
             ax.axhline(floor[0]["error"], color="gray", lw=1, ls=":", label="noise floor (3 packings)")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("wall time of one cell test [s]")
-        ax.set_ylabel("relative L2 error of tau(gamma) [-]")
-        ax.set_title("simple shear at 300 Pa, %s" % prob)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        png = "speed_vs_error_%s.png" % prob
-        fig.savefig(os.path.join(outdir, png), dpi=120)
-        plt.close(fig)
+        png = save_chart(fig, ax, "wall time of one cell test [s]", "relative L2 error of tau(gamma) [-]", prob,
+                         outdir, "speed_vs_error_%s.png" % prob)
 
         curves_png = plot_curves([r for r in rows if r["problem"] == prob], prob, outdir)
         md += ["## %s" % prob, "", "![%s](%s)" % (prob, png), "", "![%s curves](%s)" % (prob, curves_png), ""]

@@ -21,7 +21,6 @@
 // (dem::WaterRule::redistribute); --water-rule free-water gives later bridges only the water
 // of broken ones; --water-rule fixed-share gives every later bridge the wetting's share without
 // holding the total (an exploration of z).
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -31,9 +30,9 @@
 #include <iostream>
 #include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
+#include "benchmarks/parallel_for.h"
 #include "dem/control.h"
 #include "dem/io.h"
 #include "dem/program.h"
@@ -41,6 +40,7 @@
 
 using namespace meniscus;
 using namespace meniscus::dem;
+using meniscus::bench::parallel_for;
 
 namespace
 {
@@ -338,70 +338,59 @@ int main(int argc, char **argv)
     for (double s : stresses)
       cases.push_back({w, s});
   std::vector<io::Json> box_results(cases.size()), periodic_results(cases.size());
-  std::atomic<std::size_t> next{0};
   std::mutex print;
   const auto t_box = std::chrono::steady_clock::now();
-  auto box_worker = [&]() {
-    for (std::size_t k; (k = next++) < cases.size();)
+  parallel_for(cases.size(), jobs, [&](std::size_t k) {
+    ShearTestSpec spec = base;
+    spec.water_content  = cases[k].w;
+    spec.normal_stress  = cases[k].sigma;
+    spec.shear_velocity = velocity_for(inertial, cases[k].sigma, spec.zone_half_thickness, 1.65e-3);
+    char name[64];
+    std::snprintf(name, sizeof name, "/box/w%.4f_s%03.0f", cases[k].w, cases[k].sigma);
+    std::filesystem::create_directories(out + name);
+    spec.history_csv = out + name + "/history.csv";
+    io::Json j;
+    try
       {
-        ShearTestSpec spec = base;
-        spec.water_content  = cases[k].w;
-        spec.normal_stress  = cases[k].sigma;
-        spec.shear_velocity = velocity_for(inertial, cases[k].sigma, spec.zone_half_thickness, 1.65e-3);
-        char name[64];
-        std::snprintf(name, sizeof name, "/box/w%.4f_s%03.0f", cases[k].w, cases[k].sigma);
-        std::filesystem::create_directories(out + name);
-        spec.history_csv = out + name + "/history.csv";
-        io::Json j;
-        try
-          {
-            const ShearTestResult r = run_shear_test(spec);
-            j.set("w", cases[k].w);
-            j.set("sigma_target_Pa", cases[k].sigma);
-            j.set("sigma_n_Pa", r.normal_stress);
-            j.set("sigma_n_on_plane_Pa", r.normal_stress_on_plane);
-            j.set("plate_stress_Pa", r.plate_stress);
-            j.set("tau_Pa", r.residual_shear_stress);
-            j.set("tau_std_Pa", r.residual_shear_stress_std);
-            j.set("tau_lower_Pa", r.residual_shear_stress_lower);
-            j.set("tau_peak_Pa", r.peak_shear_stress);
-            j.set("plate_rise_m", r.plate_rise);
-            j.set("shear_velocity_m_per_s", spec.shear_velocity);
-            j.set("inertial_number", r.inertial_number);
-            j.set("stiffness_number", r.stiffness_number);
-            j.set("sample_height_m", r.sample_height);
-            j.set("box_solid_fraction", r.box_solid_fraction);
-            j.set("nan_seen", r.nan_seen);
-            j.set("sample_at_wetting", micro_json(r.sample_at_wetting));
-            j.set("sample", micro_json(r.sample_end));
-            j.set("shear_zone", micro_json(r.zone_end));
-            j.set("history", std::string(name + 1) + "/history.csv");
-            j.set("steps", static_cast<long>(r.steps));
-            j.set("wall_s", r.wall_s);
-            std::lock_guard<std::mutex> lock(print);
-            std::printf("box  w = %.3f sigma = %3.0f Pa: tau = %6.1f +- %5.1f Pa, z = %.2f, %.0f s\n",
-                        cases[k].w, r.normal_stress, r.residual_shear_stress, r.residual_shear_stress_std,
-                        r.sample_end.z, r.wall_s);
-            std::fflush(stdout);
-          }
-        catch (const std::exception &e)
-          {
-            j.set("w", cases[k].w);
-            j.set("sigma_target_Pa", cases[k].sigma);
-            j.set("error", e.what());
-            std::lock_guard<std::mutex> lock(print);
-            std::printf("box  w = %.3f sigma = %3.0f Pa: FAILED: %s\n", cases[k].w, cases[k].sigma, e.what());
-          }
-        box_results[k] = j;
+        const ShearTestResult r = run_shear_test(spec);
+        j.set("w", cases[k].w);
+        j.set("sigma_target_Pa", cases[k].sigma);
+        j.set("sigma_n_Pa", r.normal_stress);
+        j.set("sigma_n_on_plane_Pa", r.normal_stress_on_plane);
+        j.set("plate_stress_Pa", r.plate_stress);
+        j.set("tau_Pa", r.residual_shear_stress);
+        j.set("tau_std_Pa", r.residual_shear_stress_std);
+        j.set("tau_lower_Pa", r.residual_shear_stress_lower);
+        j.set("tau_peak_Pa", r.peak_shear_stress);
+        j.set("plate_rise_m", r.plate_rise);
+        j.set("shear_velocity_m_per_s", spec.shear_velocity);
+        j.set("inertial_number", r.inertial_number);
+        j.set("stiffness_number", r.stiffness_number);
+        j.set("sample_height_m", r.sample_height);
+        j.set("box_solid_fraction", r.box_solid_fraction);
+        j.set("nan_seen", r.nan_seen);
+        j.set("sample_at_wetting", micro_json(r.sample_at_wetting));
+        j.set("sample", micro_json(r.sample_end));
+        j.set("shear_zone", micro_json(r.zone_end));
+        j.set("history", std::string(name + 1) + "/history.csv");
+        j.set("steps", static_cast<long>(r.steps));
+        j.set("wall_s", r.wall_s);
+        std::lock_guard<std::mutex> lock(print);
+        std::printf("box  w = %.3f sigma = %3.0f Pa: tau = %6.1f +- %5.1f Pa, z = %.2f, %.0f s\n",
+                    cases[k].w, r.normal_stress, r.residual_shear_stress, r.residual_shear_stress_std,
+                    r.sample_end.z, r.wall_s);
+        std::fflush(stdout);
       }
-  };
-  {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < jobs; ++t)
-      pool.emplace_back(box_worker);
-    for (auto &t : pool)
-      t.join();
-  }
+    catch (const std::exception &e)
+      {
+        j.set("w", cases[k].w);
+        j.set("sigma_target_Pa", cases[k].sigma);
+        j.set("error", e.what());
+        std::lock_guard<std::mutex> lock(print);
+        std::printf("box  w = %.3f sigma = %3.0f Pa: FAILED: %s\n", cases[k].w, cases[k].sigma, e.what());
+      }
+    box_results[k] = j;
+  });
   const double box_s = seconds_since(t_box);
 
   // 3. The same 15 runs in the periodic cell (no walls, no gravity).
@@ -410,34 +399,25 @@ int main(int argc, char **argv)
   if (periodic)
     {
       const auto t_per = std::chrono::steady_clock::now();
-      next = 0;
-      auto periodic_worker = [&]() {
-        for (std::size_t k; (k = next++) < cases.size();)
+      parallel_for(cases.size(), jobs, [&](std::size_t k) {
+        io::Json j;
+        try
           {
-            io::Json j;
-            try
-              {
-                // Shear strain 1, residual over [0.5, 1]: at 0.3 (until 2026-12-15) the dry cells
-                // at 300-400 Pa were still hardening (tau rising by 10-15 % over [0.15, 0.3]).
-                j = periodic_case(cases[k], n_periodic, inertial, 1.0, 0.5, 11, water_rule);
-              }
-            catch (const std::exception &e)
-              {
-                j.set("w", cases[k].w);
-                j.set("sigma_target_Pa", cases[k].sigma);
-                j.set("error", e.what());
-              }
-            std::lock_guard<std::mutex> lock(print);
-            std::printf("cell w = %.3f sigma = %3.0f Pa: done\n", cases[k].w, cases[k].sigma);
-            std::fflush(stdout);
-            periodic_results[k] = j;
+            // Shear strain 1, residual over [0.5, 1]: at 0.3 (until 2026-12-15) the dry cells
+            // at 300-400 Pa were still hardening (tau rising by 10-15 % over [0.15, 0.3]).
+            j = periodic_case(cases[k], n_periodic, inertial, 1.0, 0.5, 11, water_rule);
           }
-      };
-      std::vector<std::thread> pool;
-      for (int t = 0; t < jobs; ++t)
-        pool.emplace_back(periodic_worker);
-      for (auto &t : pool)
-        t.join();
+        catch (const std::exception &e)
+          {
+            j.set("w", cases[k].w);
+            j.set("sigma_target_Pa", cases[k].sigma);
+            j.set("error", e.what());
+          }
+        std::lock_guard<std::mutex> lock(print);
+        std::printf("cell w = %.3f sigma = %3.0f Pa: done\n", cases[k].w, cases[k].sigma);
+        std::fflush(stdout);
+        periodic_results[k] = j;
+      });
       periodic_s = seconds_since(t_per);
     }
 

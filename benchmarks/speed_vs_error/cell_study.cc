@@ -22,24 +22,23 @@
 //   2-core machine); --only: those rows and the rows they are measured against (every curve is
 //   deterministic, so a row's figures are those it has in the whole study)
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <exception>
 #include <limits>
 #include <map>
 #include <string>
-#include <thread>
 #include <tuple>
 #include <vector>
 
+#include "benchmarks/parallel_for.h"
 #include "dem/program.h"
 
 using namespace meniscus;
 using namespace meniscus::dem;
+using meniscus::bench::parallel_for;
 
 namespace
 {
@@ -145,34 +144,6 @@ Curve shear(PeriodicCell c, const Setting &s)
     }
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
-}
-
-// Runs f(0), ..., f(n - 1) on `jobs` threads. Cells share nothing (the DEM has no mutable
-// global state), so a result does not depend on the thread that computed it.
-template <typename F>
-void parallel_for(std::size_t n, unsigned jobs, F f)
-{
-  std::atomic<std::size_t> next{0};
-  std::vector<std::exception_ptr> failure(jobs);
-  std::vector<std::thread> pool;
-  for (unsigned t = 0; t < jobs; ++t)
-    pool.emplace_back([&, t] {
-      try
-        {
-          for (std::size_t i; (i = next++) < n;)
-            f(i);
-        }
-      catch (...)
-        {
-          failure[t] = std::current_exception();
-          next = n;
-        }
-    });
-  for (auto &th : pool)
-    th.join();
-  for (auto &e : failure)
-    if (e)
-      std::rethrow_exception(e);
 }
 
 // One setting = the mean curve of three packings (seeds base, base+1, base+2): a cell of a few
@@ -309,15 +280,15 @@ int main(int argc, char **argv)
   // Defaults (those of examples/rve/simple_shear_*.prm) and the reference of each knob.
   const Setting def;
   Setting ref = def;
-  // The reference is the finest setting this 2-core machine affords for the whole study
-  // (56 s dry, 80 s wet per cell test to gamma = 0.3, 2026-12-21); the sweeps show how the error falls toward it, and the refinement
-  // rows (each knob one notch finer than the reference, the others at it) how far the reference
-  // itself is from converged.
-  ref.inertial_number  = quick ? 2e-3 : 1e-3;
-  ref.dt_factor        = quick ? 0.1 : 0.05;
-  ref.stiffness_number = quick ? 2e3 : 4e3;
+  // The reference is the finest setting this 2-core machine affords for the whole study (56 s
+  // dry, 80 s wet per cell test to gamma = 0.3, 2026-12-21; --quick: the default itself); the
+  // sweeps show how the error falls toward it, and the refinement rows (each knob one notch
+  // finer than the reference, the others at it) how far the reference itself is from converged.
+  ref.inertial_number  = quick ? def.inertial_number : 1e-3;
+  ref.dt_factor        = quick ? def.dt_factor : 0.05;
+  ref.stiffness_number = quick ? def.stiffness_number : 4e3;
   const std::vector<double> rates  = quick ? std::vector<double>{8e-3} : std::vector<double>{1.6e-2, 8e-3, 4e-3, 2e-3};
-  const std::vector<double> steps  = quick ? std::vector<double>{0.3} : std::vector<double>{0.3, 0.2, 0.1};
+  const std::vector<double> steps  = quick ? std::vector<double>{0.1} : std::vector<double>{0.3, 0.2, 0.1};
   const std::vector<double> stiffs = quick ? std::vector<double>{5e2} : std::vector<double>{5e2, 1e3, 2e3};
   const std::vector<std::size_t> sizes = quick ? std::vector<std::size_t>{100, 200} : std::vector<std::size_t>{100, 200, 400, 800};
 

@@ -297,16 +297,22 @@ def command_line(study):
     return meniscus, outdir, jobs, work
 
 
+def run_cases(jobs, fn, *args_of_name):
+    """{name: fn(*args)} for each (name, *args) of args_of_name, `jobs` calls at a time."""
+    with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = {a[0]: pool.submit(fn, *a[1:]) for a in args_of_name}
+        return {name: f.result() for name, f in futures.items()}
+
+
 def refinement(meniscus, outdir, jobs, work):
     """The truth against each of its refinements (REFINED_TRUTH), on the same packings; writes
     speed_vs_error_multiscale_refinement.json, .md and a chart of the curves."""
     cases = [("truth", "truth", "", TRUTH)] + [
         (f"refined_{knob}_{value}", "refined:" + knob, value, {**TRUTH, **ov}) for knob, (value, ov) in REFINED_TRUTH.items()]
     t0 = time.time()
-    with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
-        futures = {name: pool.submit(run, meniscus, work, name, ov) for name, _, _, ov in cases}
-        done = {name: f.result() for name, f in futures.items()}
+    done = run_cases(jobs, run, *[(name, meniscus, work, name, ov) for name, _, _, ov in cases])
     truth = done["truth"]
+    truth_peak_strain = max(truth["curve"], key=lambda p: p[1])[0]
     rows = []
     for name, knob, value, _ in cases[1:]:
         r = done[name]
@@ -316,11 +322,10 @@ def refinement(meniscus, outdir, jobs, work):
         # truth's peak and its own largest deviator is not where it stopped; its L2 and end
         # errors cover the range it reached.
         q = [v for _, v in r["curve"]]
-        truth_peak_strain = max(truth["curve"], key=lambda p: p[1])[0]
         peaked = r["completed"] or (r["curve"][-1][0] > truth_peak_strain and q.index(max(q)) < len(q) - 1)
         rows.append({"name": name, "knob": knob, "value": value, "wall_s": r["wall_s"],
                      "truth_peak_error": peak if peaked else None, "truth_l2_error": l2, "truth_final_error": final,
-                     "peak_deviator_Pa": max(q for _, q in r["curve"]), "completed": r["completed"],
+                     "peak_deviator_Pa": max(q), "completed": r["completed"],
                      "final_axial_strain": r["curve"][-1][0], "steps": r["steps"], "cutbacks": r["cutbacks"],
                      "newton_iterations": r["newton_iterations"], "curve": r["curve"]})
     data = {"problem": "refinement of the truth of speed_vs_error_multiscale (examples/bvp/biaxial_wet.prm with "
@@ -352,7 +357,7 @@ def refinement(meniscus, outdir, jobs, work):
           "Truth: peak deviator %.1f Pa at %.4g axial strain, %.0f s. A finer run that stopped early (Newton "
           "could not meet its tolerance and the step fell below the minimum) has its peak compared only if it "
           "got past the truth's peak and turned down." % (
-              data["truth"]["peak_deviator_Pa"], max(truth["curve"], key=lambda p: p[1])[0], truth["wall_s"]), "",
+              data["truth"]["peak_deviator_Pa"], truth_peak_strain, truth["wall_s"]), "",
           "![refinement](speed_vs_error_multiscale_refinement.png)", "",
           "| finer knob | value | wall_s | its peak q [Pa] | truth's peak error | truth's L2 error | truth's end error | steps | complete |",
           "|---|---|---|---|---|---|---|---|---|"]
@@ -374,9 +379,7 @@ def main():
             cases.append((f"{knob}_{value}", knob, value, overrides))
     cases += around_truth_cases()
     t0 = time.time()
-    with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
-        futures = {name: pool.submit(run, meniscus, work, name, ov) for name, _, _, ov in cases}
-        done = {name: f.result() for name, f in futures.items()}
+    done = run_cases(jobs, run, *[(name, meniscus, work, name, ov) for name, _, _, ov in cases])
     ref = done["truth"]["curve"]
     peak_ref = max(q for _, q in ref)
     results = []

@@ -13,14 +13,13 @@ the relative error of the final pressure.
 Usage: skipping.py MENISCUS OUTDIR [--jobs N] [--work DIR]
 Writes OUTDIR/speed_vs_error_skipping.json, .md and .png.
 """
-import concurrent.futures
 import json
 import os
 import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from multiscale import command_line, run_bvp  # noqa: E402
+from multiscale import command_line, run_bvp, run_cases  # noqa: E402
 from report import pareto, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
@@ -77,9 +76,7 @@ def one(meniscus, work, name, overrides):
 def main():
     meniscus, outdir, jobs, work = command_line("skipping")
     t0 = time.time()
-    with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
-        futures = {n: pool.submit(one, meniscus, work, n, c[2]) for n, c in CASES.items()}
-        done = {n: f.result() for n, f in futures.items()}
+    done = run_cases(jobs, one, *[(n, meniscus, work, n, c[2]) for n, c in CASES.items()])
     ref = done["off"]
     loaded = [(s, p) for s, p in ref["curve"] if s > 0]
     scale = max(p for _, p in loaded)

@@ -15,7 +15,7 @@ sed -e "s|^set output directory = .*|set output directory = $work/out|" -e 's/^s
 grep -q "number of grains = 400" "$work/case.prm" && grep -q "travel = 0.001" "$work/case.prm" || { echo "FAIL: the example changed, this test's edits no longer apply"; exit 1; }
 "$meniscus" shear-box "$work/case.prm" > "$work/log" 2>&1 || { cat "$work/log"; exit 1; }
 cat "$work/log"
-/usr/bin/env python3 - "$work/out" <<'PY'
+/usr/bin/python3 - "$work/out" <<'PY'
 import csv, json, math, sys
 d = sys.argv[1]
 rows = list(csv.reader(open(d + "/history.csv")))

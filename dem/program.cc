@@ -270,6 +270,8 @@ void ProgramRunner::prepare(const Stage &s, StageReport &r)
     {
       cell_.load(ps.cell_file);
       initialize_from("cell file '" + ps.cell_file + "'");
+      if (!program_.keep_saved_time_step)
+        cell_.set_time_step_factor(program_.time_step_factor, program_.force_time_step);
       d_mean_ = mean_diameter(cell_.grains);
       return;
     }

@@ -66,6 +66,9 @@ struct Program
   std::vector<Stage> stages;
   double       time_step_factor = 0.1;
   bool         force_time_step  = false;
+  /// A cell read from a 'cell file' keeps the time step it was saved with (so that it continues
+  /// bit for bit); false: dt = time_step_factor sqrt(m_min/k_n), as for a prepared packing.
+  bool         keep_saved_time_step = true;
   std::int64_t output_interval  = 500;   ///< steps between history rows
   std::int64_t snapshot_interval = 0;    ///< steps between VTU snapshots (0 = none)
   std::string  output_directory;         ///< empty: no files

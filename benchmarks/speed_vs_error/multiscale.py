@@ -198,10 +198,15 @@ def around_truth_cases():
     return cases
 
 
-def prm_text(outdir, overrides, base=BASE):
-    """The base file, then the overrides appended (a later 'set' of an entry wins)."""
+# What every study run of a bvp file sets beyond its knobs: no VTU, no progress lines.
+BVP_QUIET = {("Output", "vtu interval"): "0", ("Output", "verbose"): "false"}
+
+
+def prm_text(outdir, overrides, base=BASE, quiet=BVP_QUIET):
+    """The base file, then the output directory, `quiet` and the overrides appended (a later
+    'set' of an entry wins)."""
     text = open(base).read()
-    extra = {("", "output directory"): outdir, ("Output", "vtu interval"): "0", ("Output", "verbose"): "false"}
+    extra = {("", "output directory"): outdir, **quiet}
     extra.update(overrides)
     for (section, entry), value in extra.items():
         parts = [p for p in section.split("/") if p]
@@ -228,32 +233,32 @@ def parameters(text):
 _defaults = {}
 
 
-def effective_parameters(meniscus, text):
-    """Every parameter the run uses: the program's defaults ('meniscus bvp --print-parameters')
+def effective_parameters(meniscus, text, command="bvp"):
+    """Every parameter the run uses: the program's defaults ('meniscus COMMAND --print-parameters')
     with the file's entries over them. Two files that differ in comments, or in entries set to
     the default's value, describe the same run."""
-    if meniscus not in _defaults:
-        p = subprocess.run([meniscus, "bvp", "--print-parameters"], capture_output=True, text=True, check=True)
-        _defaults[meniscus] = parameters(p.stdout)
-    return {**_defaults[meniscus], **parameters(text)}
+    if (meniscus, command) not in _defaults:
+        p = subprocess.run([meniscus, command, "--print-parameters"], capture_output=True, text=True, check=True)
+        _defaults[meniscus, command] = parameters(p.stdout)
+    return {**_defaults[meniscus, command], **parameters(text)}
 
 
-def run_bvp(meniscus, work, name, overrides, base=BASE):
-    """One bvp run of BASE with the overrides, in WORK/NAME, skipped if WORK already holds its
-    complete results for the same effective parameters (re-analysis; a build with other
-    defaults is not detected). Returns (summary, history rows)."""
+def run_bvp(meniscus, work, name, overrides, base=BASE, command="bvp", quiet=BVP_QUIET):
+    """One run (meniscus COMMAND) of BASE with the overrides, in WORK/NAME, skipped if WORK
+    already holds its complete results for the same effective parameters (re-analysis; a build
+    with other defaults is not detected). Returns (summary, history rows)."""
     out = os.path.join(work, name)
     prm = out + ".prm"
-    text = prm_text(out, overrides, base)
+    text = prm_text(out, overrides, base, quiet)
     summary_file = os.path.join(out, "summary.json")
     same = (os.path.exists(summary_file) and os.path.exists(prm) and
-            effective_parameters(meniscus, open(prm).read()) == effective_parameters(meniscus, text))
+            effective_parameters(meniscus, open(prm).read(), command) == effective_parameters(meniscus, text, command))
     if not same:
         with open(prm, "w") as f:
             f.write(text)
-        p = subprocess.run([meniscus, "bvp", prm], capture_output=True, text=True)
+        p = subprocess.run([meniscus, command, prm], capture_output=True, text=True)
         if p.returncode != 0:
-            raise RuntimeError(f"{name}: meniscus bvp failed ({p.returncode}):\n{p.stdout[-2000:]}{p.stderr[-2000:]}")
+            raise RuntimeError(f"{name}: meniscus {command} failed ({p.returncode}):\n{p.stdout[-2000:]}{p.stderr[-2000:]}")
     return json.load(open(summary_file)), list(csv.DictReader(open(os.path.join(out, "history.csv"))))
 
 

@@ -160,6 +160,13 @@ void declare_rve(ParameterHandler &prm)
                     "(c_th_over_tan_phi_Pa is always there); 0: not reported.");
   declare_dem_material(prm);
   declare_dem_numerics(prm);
+  prm.enter_subsection("Numerics");
+  declare(prm, "keep saved time step", "true", Bool(),
+          "With a Packing 'cell file': true keeps the time step the cell was saved with (the run then "
+          "continues the saved one bit for bit, and 'time step factor' is not used); false sets "
+          "dt = time step factor * sqrt(m_min / k_n) for the loaded cell. A prepared packing always "
+          "uses the factor.");
+  prm.leave_subsection();
   declare_packing(prm);
   declare(prm, "number of stages", "1", Integer(0, 100),
                     "How many 'Stage N' subsections follow the preparation (Packing).");
@@ -189,6 +196,9 @@ int run(ParameterHandler &prm, const RunContext &)
   cell.material = parse_dem_material(prm);
   cell.water.rule = parse_water_rule(prm);
   parse_dem_numerics(prm, cell, program);
+  prm.enter_subsection("Numerics");
+  program.keep_saved_time_step = prm.get_bool("keep saved time step");
+  prm.leave_subsection();
   program.output_directory  = dir;
   program.output_interval   = prm.get_integer("output interval");
   program.snapshot_interval = prm.get_bool("write snapshots") ? prm.get_integer("snapshot interval") : 0;

@@ -193,3 +193,18 @@ TEST(ProgramStages, StressDrivenShearComponentReachesItsTarget)
   const Mat3 F = s.cell.h * h0.inverse();
   EXPECT_GT(F(0, 1) + F(1, 0), 1e-5); // sheared towards +xy
 }
+
+TEST(ProgramStages, CellFileKeepsItsTimeStepUnlessAskedForTheFactor)
+{
+  // The saved dt is the preparation's; a factor that gives another dt shows which one is used.
+  const double saved = loaded_packing().dt, critical = loaded_packing().critical_time_step();
+  const double factor = 0.5 * saved / critical;
+  for (bool keep : {true, false})
+    {
+      Started s(keep ? "keep_dt" : "factor_dt");
+      s.program.time_step_factor     = factor;
+      s.program.keep_saved_time_step = keep;
+      ProgramRunner(s.cell, s.program).run();
+      EXPECT_EQ(s.cell.dt, keep ? saved : factor * critical) << "keep saved time step = " << keep;
+    }
+}

@@ -1,0 +1,242 @@
+#!/usr/bin/python3
+"""Speed against error of the time step on the RVE examples' own loading paths: triaxial
+compression, unload-reload, cyclic simple shear (wet) and shear after wetting and drying
+(examples/rve/*.prm). The cell study (bench_speed_vs_error) measures every knob on monotonic
+simple shear; these paths also unload, reverse and change water, where a coarse step could
+err differently.
+
+The examples' packing (400 grains at 300 Pa, their seed; the four share it) and two more seeds
+are prepared once (their Packing, Material dry, Numerics), saved, and every setting runs the
+example's stages from the saved cells (Packing 'cell file', Numerics 'keep saved time step =
+false'), so that the settings differ only in the time step of the loading path. A setting's
+curve is the mean of its three packings. The reference is the time-step factor 0.025, and its
+refinement (0.0125) shows how far it is converged. The noise floor is the example's default
+factor on three other packings against the reference: errors below it are not resolved by a
+three-packing ensemble.
+
+Curve of each example (stress tension positive in history.csv; p and q compression positive):
+  triaxial, unload_reload: q against the time since the loading began (the stages are strain
+    driven at fixed rates, so time is the strain path);
+  cyclic_shear: the shear stress stress_xy against that time;
+  wetting_drying: stress_xy against the shear strain of its last stage (the shear after drying;
+    the wetting and drying stages are relaxations at held stress, whose duration depends on
+    the step).
+Error: relative L2 of the mean curve against the reference's, over 100 points of the common
+range, divided by the reference's largest |value|; the peak error is that of the largest
+|value|, the end error that of the last point. wall_s: the mean time of one test (the stages
+after the saved cell is loaded; the preparation is not part of it, as in the cell study).
+
+Usage: rve_paths.py MENISCUS OUTDIR [--jobs N] [--work DIR]   (two runs at a time by default;
+--work re-uses the runs DIR holds). Writes OUTDIR/speed_vs_error_rve_paths.json, .md and
+speed_vs_error_rve_paths.png (one Pareto chart per example).
+"""
+import json
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from multiscale import command_line, parameters, run_bvp, run_cases  # noqa: E402
+from report import pareto, resolved_pareto, write_atomic  # noqa: E402
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+EXAMPLES = ["triaxial", "unload_reload", "cyclic_shear", "wetting_drying"]
+FACTORS = ["0.0125", "0.025", "0.05", "0.1", "0.2", "0.3", "0.4"]
+REFERENCE, REFINED = "0.025", "0.0125"
+SEEDS, FLOOR_SEEDS = 3, 3  # the ensemble, and the other packings of the noise floor
+RVE_QUIET = {("", "progress"): "false", ("", "save final cell"): "false"}
+
+
+def example_file(name):
+    return os.path.join("examples", "rve", name + ".prm")
+
+
+def default_factor(name):
+    return parameters(open(example_file(name)).read()).get(("Numerics", "time step factor"), "0.1")
+
+
+def packing_entries(example):
+    """What the example's packing depends on: its Packing, its Material (dry) and Numerics."""
+    entries = parameters(open(example_file(example)).read())
+    keep = {k: v for k, v in entries.items() if k[0] in ("Packing", "Material", "Numerics")}
+    keep[("Material", "water content")] = "0"
+    return keep
+
+
+def prepare(meniscus, work, seed):
+    """The examples' preparation alone (no stages, dry) with the seed shifted by `seed`, saved;
+    returns the cell file. The examples share their packing (checked in main)."""
+    entries = packing_entries(EXAMPLES[0])
+    entries[("Packing", "seed")] = str(int(entries[("Packing", "seed")]) + seed)
+    base = os.path.join(work, f"packing_base_{seed}.prm")
+    text = "".join((f"subsection {sec}\nset {key} = {value}\nend\n" if sec else f"set {key} = {value}\n")
+                   for (sec, key), value in sorted(entries.items()))
+    write_atomic(base, "set number of stages = 0\n" + text)
+    name = f"packing_{seed}"
+    run_bvp(meniscus, work, name, {("", "save final cell"): "true"}, base, "rve", RVE_QUIET)
+    return os.path.abspath(os.path.join(work, name, "final.cell"))
+
+
+def curve(example, summary, rows):
+    """The example's response: (x, y) over its loading path (see the module's docstring)."""
+    labels = [s["label"] for s in summary["results"]["stages"]]
+    first = next(k for k, label in enumerate(labels) if label not in ("prepare", "wet"))
+    stage = [int(float(r["stage [-]"])) for r in rows]
+    if example == "wetting_drying":
+        return [(float(r["strain_xy [-]"]), float(r["stress_xy [Pa]"]))
+                for r, k in zip(rows, stage) if k == len(labels) - 1]
+    # the loading starts where the stage before it ended (its last history row)
+    t0 = float([r for r, k in zip(rows, stage) if k < first][-1]["time [s]"])
+    y = "stress_xy [Pa]" if example == "cyclic_shear" else "q [Pa]"
+    return [(0.0, float([r for r, k in zip(rows, stage) if k < first][-1][y]))] + [
+        (float(r["time [s]"]) - t0, float(r[y])) for r, k in zip(rows, stage) if k >= first]
+
+
+def one(meniscus, work, example, cell_file, factor, seed):
+    summary, rows = run_bvp(meniscus, work, f"{example}_dt{factor}_{seed}",
+                            {("Packing", "cell file"): cell_file, ("Numerics", "keep saved time step"): "false",
+                             ("Numerics", "time step factor"): factor}, example_file(example), "rve", RVE_QUIET)
+    stages = summary["results"]["stages"]
+    return {"wall_s": sum(s["wall_s"] for s in stages if s["label"] != "prepare"),
+            "curve": curve(example, summary, rows), "steps": summary["results"]["time_steps"]}
+
+
+def interpolate(c, x):
+    for (x0, y0), (x1, y1) in zip(c, c[1:]):
+        if x0 <= x <= x1:
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0) if x1 > x0 else y1
+    return c[-1][1] if x >= c[-1][0] else c[0][1]
+
+
+def mean_curve(curves, n=100):
+    """The mean of curves on n points of their common x range (x rising along each curve: the
+    time, or the monotonic shear strain of the last stage)."""
+    lo = max(c[0][0] for c in curves)
+    hi = min(c[-1][0] for c in curves)
+    xs = [lo + (hi - lo) * k / (n - 1) for k in range(n)]
+    return [(x, sum(interpolate(c, x) for c in curves) / len(curves)) for x in xs]
+
+
+def errors(c, ref):
+    scale = max(abs(y) for _, y in ref)
+    lo, hi = max(c[0][0], ref[0][0]), min(c[-1][0], ref[-1][0])
+    xs = [lo + (hi - lo) * k / 99 for k in range(100)]
+    d = [interpolate(c, x) - interpolate(ref, x) for x in xs]
+    l2 = (sum(v * v for v in d) / len(d)) ** 0.5 / scale
+    peak = abs(max(abs(y) for _, y in c) - scale) / scale
+    return l2, peak, abs(d[-1]) / scale
+
+
+def main():
+    meniscus, outdir, jobs, work = command_line("rve_paths")
+    t0 = time.time()
+    for e in EXAMPLES[1:]:
+        if packing_entries(e) != packing_entries(EXAMPLES[0]):
+            sys.exit(f"{example_file(e)}: its packing differs from {example_file(EXAMPLES[0])}'s; "
+                     "this study prepares one set of packings for all examples")
+    cells = run_cases(jobs, prepare, *[(s, meniscus, work, s) for s in range(SEEDS + FLOOR_SEEDS)])
+    tests = []
+    for e in EXAMPLES:
+        for s in range(SEEDS):
+            tests += [(f"{e}/{f}/{s}", meniscus, work, e, cells[s], f, s) for f in FACTORS]
+        for s in range(SEEDS, SEEDS + FLOOR_SEEDS):
+            tests.append((f"{e}/floor/{s}", meniscus, work, e, cells[s], default_factor(e), s))
+    # the longest first, so that the pool does not end on one long run
+    tests.sort(key=lambda a: -(1.0 / float(a[5])) * (4 if a[3] == "cyclic_shear" else 1))
+    done = run_cases(jobs, one, *tests)
+    data = {"problem": "the RVE examples' own loading paths (examples/rve): the time-step factor of the loading "
+                       "stages, every setting on the same three saved packings",
+            "error_definition": "relative L2 of the mean curve of three packings against the reference's over the "
+                                "common range, over the reference's largest |value| (error); peak_error: of the "
+                                "largest |value|; end_error: of the last point",
+            "reference": "time step factor %s; its refinement %s" % (REFERENCE, REFINED),
+            "noise_floor": "the example's default factor on three other packings against the reference",
+            "jobs": jobs, "examples": {}}
+    for e in EXAMPLES:
+        runs = {f: [done[f"{e}/{f}/{s}"] for s in range(SEEDS)] for f in FACTORS}
+        runs["floor"] = [done[f"{e}/floor/{s}"] for s in range(SEEDS, SEEDS + FLOOR_SEEDS)]
+        means = {k: mean_curve([r["curve"] for r in v]) for k, v in runs.items()}
+        ref = means[REFERENCE]
+        rows = []
+        for k, v in runs.items():
+            if k == REFERENCE:
+                continue
+            l2, peak, end = errors(means[k], ref)
+            rows.append({"setting": "noise_floor" if k == "floor" else "time_step_factor", "time_step_factor":
+                         float(default_factor(e) if k == "floor" else k), "wall_s": sum(r["wall_s"] for r in v) / len(v),
+                         "error": l2, "peak_error": peak, "end_error": end, "steps": [r["steps"] for r in v],
+                         "curve": means[k]})
+        floor = next(r["error"] for r in rows if r["setting"] == "noise_floor")
+        sweep = [r for r in rows if r["setting"] == "time_step_factor" and r["time_step_factor"] != float(REFINED)]
+        pts = [(r["wall_s"], r["error"]) for r in sweep]
+        strict, resolved = pareto(pts), resolved_pareto(pts, floor)
+        for i, r in enumerate(sweep):
+            r["on_front"], r["on_resolved_front"] = i in strict, i in resolved
+        data["examples"][e] = {"file": example_file(e), "default_time_step_factor": float(default_factor(e)),
+                               "reference_wall_s": sum(r["wall_s"] for r in runs[REFERENCE]) / SEEDS,
+                               "reference_curve": ref, "noise_floor": floor, "results": rows}
+    data["campaign_s"] = time.time() - t0
+    os.makedirs(outdir, exist_ok=True)
+    path = os.path.join(outdir, "speed_vs_error_rve_paths.json")
+    write_atomic(path, json.dumps(data, indent=1))
+    report(data, outdir)
+    print(f"wrote {path} ({data['campaign_s']:.0f} s)")
+
+
+def report(data, outdir):
+    fig, axes = plt.subplots(2, len(EXAMPLES), figsize=(4.0 * len(EXAMPLES), 7.6))
+    md = ["# Speed against error: the time step on the RVE examples' paths", "",
+          data["problem"] + ". Reference: " + data["reference"] + "; noise floor: " + data["noise_floor"] + ".", "",
+          "Error: " + data["error_definition"] + ". wall_s: one test (one of three packings), %d tests side by side "
+          "(`benchmarks/run.sh speed_vs_error_rve_paths`, %.0f s)." % (data["jobs"], data["campaign_s"]), "",
+          "![charts](speed_vs_error_rve_paths.png)", ""]
+    for col, (e, d) in enumerate(data["examples"].items()):
+        rows = d["results"]
+        sweep = [r for r in rows if r["setting"] == "time_step_factor" and "on_front" in r]
+        ax = axes[0][col]
+        ax.plot([r["wall_s"] for r in sweep], [r["error"] for r in sweep], "o", color="0.4")
+        for r in sweep:
+            ax.annotate("%g" % r["time_step_factor"], (r["wall_s"], r["error"]), fontsize=7)
+        front = sorted((r for r in sweep if r["on_front"]), key=lambda r: r["wall_s"])
+        ax.plot([r["wall_s"] for r in front], [r["error"] for r in front], "-", color="C0", label="Pareto front")
+        dflt = [r for r in sweep if r["time_step_factor"] == d["default_time_step_factor"]]
+        ax.plot([r["wall_s"] for r in dflt], [r["error"] for r in dflt], "r*", ms=12, label="example's default")
+        ax.axhline(d["noise_floor"], color="0.6", ls=":", label="noise floor")
+        ax.set_xscale("log")
+        ax.set_xlabel("wall time of one test [s]")
+        ax.set_ylabel("relative L2 error [-]")
+        ax.set_title(e)
+        ax.legend(fontsize=7)
+        ax = axes[1][col]
+        ax.plot(*zip(*d["reference_curve"]), "k-", lw=2, label="reference %s" % data["reference"].split(";")[0])
+        for r in rows:
+            if r["setting"] == "time_step_factor" and r["time_step_factor"] in (d["default_time_step_factor"], 0.3, 0.0125):
+                ax.plot(*zip(*r["curve"]), "--", lw=1, label="factor %g" % r["time_step_factor"])
+        ax.set_xlabel("shear strain of the last stage [-]" if e == "wetting_drying" else "time since loading began [s]")
+        ax.set_ylabel(("stress_xy [Pa] (tension positive)" if e in ("cyclic_shear", "wetting_drying")
+                       else "q [Pa] (compression positive)") + ", mean of 3")
+        ax.legend(fontsize=7)
+        md += ["## " + e, "", "`%s`, default time-step factor %g; reference %.1f s per test; noise floor L2 %.3f." % (
+                   d["file"], d["default_time_step_factor"], d["reference_wall_s"], d["noise_floor"]), "",
+               "| setting | time-step factor | wall_s | L2 error | peak error | end error | strict front | front above the floor |",
+               "|---|---|---|---|---|---|---|---|"]
+        for r in sorted(rows, key=lambda r: (r["setting"] != "time_step_factor", r["time_step_factor"])):
+            mark = " (default)" if r["setting"] == "time_step_factor" and r["time_step_factor"] == d["default_time_step_factor"] else ""
+            md.append("| %s%s | %g | %.2f | %.4f | %.4f | %.4f | %s | %s |" % (
+                r["setting"] if r["time_step_factor"] != float(REFINED) or r["setting"] == "noise_floor" else "refinement of the reference",
+                mark, r["time_step_factor"], r["wall_s"], r["error"], r["peak_error"], r["end_error"],
+                "yes" if r.get("on_front") else ("-" if "on_front" not in r else "no"),
+                "yes" if r.get("on_resolved_front") else ("-" if "on_resolved_front" not in r else "no")))
+        md.append("")
+    fig.tight_layout()
+    fig.savefig(os.path.join(outdir, "speed_vs_error_rve_paths.png"), dpi=110)
+    plt.close(fig)
+    write_atomic(os.path.join(outdir, "speed_vs_error_rve_paths.md"), "\n".join(md) + "\n")
+
+
+if __name__ == "__main__":
+    main()

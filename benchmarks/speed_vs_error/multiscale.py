@@ -18,9 +18,10 @@ The naive scheme of issue 7: every Gauss point runs its cell in every Newton ite
 reuse of unchanged increments, no tangent answers) and every update relaxes for a fixed number
 of DEM steps (tolerances 0, so 'maximum relax steps' always run).
 
-Usage: multiscale.py MENISCUS OUTDIR [--jobs N] [--work DIR] [--refinement]   (two runs at a time
-by default; wall_s is each run's own wall time from its summary.json; --work re-uses the runs DIR
-holds). Writes OUTDIR/speed_vs_error_multiscale.json (each setting with wall_s and error),
+Usage: multiscale.py MENISCUS OUTDIR [--jobs N] [--work DIR] [--refinement | --only K1,K2]   (two
+runs at a time by default; wall_s is each run's own wall time from its summary.json; --work re-uses
+the runs DIR holds; --only: the truth, the default and the rows of those KNOBS, written to
+speed_vs_error_multiscale_only.*). Writes OUTDIR/speed_vs_error_multiscale.json (each setting with wall_s and error),
 speed_vs_error_multiscale.md and speed_vs_error_multiscale.png; with --refinement, only the
 truth and its refinements (REFINED_TRUTH): speed_vs_error_multiscale_refinement.json, .md, .png.
 """
@@ -45,9 +46,11 @@ BASE = "examples/bvp/biaxial_wet.prm"
 # The truth: the DEM knobs of the default until 92a4325 (UNTIL_92A4325) refined once more, the
 # inertial number halved and the relaxation tolerance divided by three, with the scaled-network tangent
 # and Newton to the example's tolerance. The default since then has the truth's DEM settings and
-# the secant tangent: its distance to the truth is what the tangent changes in the converged
-# path, and the truth's own DEM error is what its refinement study (AROUND_TRUTH) shows.
+# the secant tangent (and, since 2026-12-21, updates at twice the truth's time step): its
+# distance to the truth is what these change in the converged path, and the truth's own DEM
+# error is what its refinement study (AROUND_TRUTH, REFINED_TRUTH) shows.
 TRUTH = {
+    ("DEM cells", "update time step factor"): "0",  # the updates at the preparation's step (0.1)
     ("DEM cells", "inertial number"): "1.25e-3",
     ("DEM cells", "relax stress tolerance"): "1e-3",
     ("DEM cells", "maximum relax steps"): "6000",
@@ -55,6 +58,7 @@ TRUTH = {
 }
 # The main job's DEM settings from 6460bda to 92a4325.
 UNTIL_92A4325 = {
+    ("DEM cells", "update time step factor"): "0",  # the updates at the preparation's step (0.1)
     ("DEM cells", "inertial number"): "2.5e-3",
     ("DEM cells", "relax stress tolerance"): "3e-3",
     ("DEM cells", "maximum relax steps"): "3000",
@@ -62,6 +66,7 @@ UNTIL_92A4325 = {
 }
 # The main job's settings until 6460bda (the 'default' of the first campaign).
 PREVIOUS = {
+    ("DEM cells", "update time step factor"): "0",  # the updates at the preparation's step (0.1)
     ("DEM cells", "inertial number"): "5e-3",
     ("DEM cells", "relax stress tolerance"): "1e-2",
     ("DEM cells", "maximum relax steps"): "500",
@@ -82,9 +87,10 @@ def step(v):
 KNOBS = {
     "inertial_number": [(v, {("DEM cells", "inertial number"): v}) for v in ("2.5e-3", "5e-3")],
     "relax_stress_tolerance": [(v, {("DEM cells", "relax stress tolerance"): v}) for v in ("3e-3", "1e-2")],
-    # the updates' time step; until 2026-12-21 this knob set the Numerics 'time step factor', which
-    # also prepares the packings (other samples): the committed rows of 2026-12-16 are of that kind
-    "time_step_factor": [(v, {("DEM cells", "update time step factor"): v}) for v in ("0.2", "0.05")],
+    # the updates' time step (the default's is 0.2 since 2026-12-21, the truth's 0.1); until
+    # 2026-12-21 this knob set the Numerics 'time step factor', which also prepares the packings
+    # (other samples): the committed rows of 2026-12-16 are of that kind
+    "time_step_factor": [(v, {("DEM cells", "update time step factor"): v}) for v in ("0.3", "0.1", "0.05")],
     "newton_tolerance": [(v, {("Newton", "relative tolerance"): v}) for v in ("1e-2", "5e-3")],
     "load_step": [(v, step(v)) for v in ("0.2", "0.05")],
     "tangent": [(v, {("DEM cells", "tangent"): v}) for v in ("network", "perturbation", "scaled-network")],
@@ -383,6 +389,16 @@ def main():
         for value, overrides in values:
             cases.append((f"{knob}_{value}", knob, value, overrides))
     cases += around_truth_cases()
+    # --only K1,K2: the truth, the default and those knobs' rows alone, in one campaign of their
+    # own (speed_vs_error_multiscale_only.*), so that their errors and times compare with each
+    # other and not with runs of another build or hour
+    only = sys.argv[sys.argv.index("--only") + 1].split(",") if "--only" in sys.argv else None
+    if only:
+        unknown = [k for k in only if k not in KNOBS]
+        if unknown:
+            sys.exit(f"--only: unknown knob(s) {', '.join(unknown)}; allowed: {', '.join(KNOBS)}")
+        cases = [c for c in cases if c[1] in ("truth", "default") or c[1].removeprefix("ref:") in only]
+    prefix = "speed_vs_error_multiscale" + ("_only" if only else "")
     t0 = time.time()
     done = run_cases(jobs, run, *[(name, meniscus, work, name, ov) for name, _, _, ov in cases])
     ref = done["truth"]["curve"]
@@ -399,7 +415,7 @@ def main():
     by = {r["name"]: r for r in results}
     fastest_ok = min((r for r in results if r["knob"] not in ("truth", "particles_per_cell", "stiffness_number", "naive")
                       and r["completed"] and r["peak_error"] <= 0.02), key=lambda r: r["wall_s"], default=None)
-    naive = by["naive_3000"]
+    naive = by.get("naive_3000")
     data = {"problem": "wet biaxial, examples/bvp/biaxial_wet.prm (8 DEM cells of 200 grains, w = 1 %, 300 Pa)",
             "error_definition": "relative error of the peak deviator against the truth run (error); relative L2 "
                                 "of q(axial strain) over the common range, sampled every 1e-3, over the truth's peak (l2_error); "
@@ -407,12 +423,12 @@ def main():
                                 "residual strength at 2 % for a complete run)",
             "truth_peak_deviator_Pa": peak_ref, "jobs": jobs,
             "sum_of_run_wall_s": sum(r["wall_s"] for r in results),
-            "speedup_at_2pct_over_naive": (naive["wall_s"] / fastest_ok["wall_s"]) if fastest_ok else None,
-            "fastest_within_2pct": fastest_ok["name"] if fastest_ok else None, "results": results}
+            "speedup_at_2pct_over_naive": (naive["wall_s"] / fastest_ok["wall_s"]) if fastest_ok and naive else None,
+            "fastest_within_2pct": fastest_ok["name"] if fastest_ok else None, "only": only, "results": results}
     os.makedirs(outdir, exist_ok=True)
-    path = os.path.join(outdir, "speed_vs_error_multiscale.json")
+    path = os.path.join(outdir, prefix + ".json")
     write_atomic(path, json.dumps(data, indent=1))
-    report(data, outdir)
+    report(data, outdir, prefix)
     print(f"wrote {path} ({time.time() - t0:.0f} s)")
 
 
@@ -476,23 +492,28 @@ def table(rows, front, front_l2):
     return md
 
 
-def report(data, outdir):
+def report(data, outdir, prefix="speed_vs_error_multiscale"):
     # around the default (what a user changes from the example) and around the reference
     rows = [r for r in data["results"] if r["knob"] != "truth" and not r["knob"].startswith("ref:")]
     ref_rows = [r for r in data["results"] if r["knob"] == "truth" or r["knob"].startswith("ref:")]
     numeric, front, front_l2 = fronts(rows)
     chart(rows, numeric, front, "wet biaxial (8 DEM cells): each knob from the default",
-          os.path.join(outdir, "speed_vs_error_multiscale.png"))
+          os.path.join(outdir, prefix + ".png"))
     ref_numeric, ref_front, ref_front_l2 = fronts(ref_rows)
     if len(ref_rows) > 1:
         chart(ref_rows, ref_numeric, ref_front, "wet biaxial (8 DEM cells): each knob from the reference",
-              os.path.join(outdir, "speed_vs_error_multiscale_reference.png"))
+              os.path.join(outdir, prefix + "_reference.png"))
     by = {r["name"]: r for r in data["results"]}
-    md = ["# Speed against error: the multiscale wet biaxial", "", data["problem"] + ".", "",
+    md = ["# Speed against error: the multiscale wet biaxial" + (", knobs %s alone" % ", ".join(data["only"])
+                                                                 if data.get("only") else ""), "", data["problem"] + ".", "",
+          *(["A campaign of its own (`--only %s`): the truth, the default and these knobs, run together; the "
+             "full study is [speed_vs_error_multiscale.md](speed_vs_error_multiscale.md)." % ",".join(data["only"]), ""]
+            if data.get("only") else []),
           "Error: " + data["error_definition"] + ". wall_s: one run on one rank, two runs side by side on this "
           "shared 2-core machine (ratios within the campaign are what counts). Each knob is changed alone from "
           "the example's default. The truth has the default's DEM settings (a refinement of the DEM settings "
-          "used until 92a4325, previous_default_until_92a4325) with the scaled-network tangent instead of the "
+          "used until 92a4325, previous_default_until_92a4325; its updates at the preparation's time step 0.1, "
+          "the default's at 0.2 since 2026-12-21) with the scaled-network tangent instead of the "
           "secant one: the default's error is what its tangent changes in the converged path, and the truth's own "
           "DEM error is what the sweep around it (second table) shows (benchmarks/speed_vs_error/multiscale.py). "
           "Runs whose answers agree in every figure (a switch that never acted) are one computation and stand on "
@@ -502,29 +523,29 @@ def report(data, outdir):
           f"L2 {100 * by['default']['l2_error']:.2f} %), {by['default']['wall_s']:.0f} s, "
           f"{'on' if 'default' in front else 'not on'} the Pareto front of the peak error, "
           f"{'on' if 'default' in front_l2 else 'not on'} that of the L2 error.", ""]
-    n = by["naive_3000"]
-    md += [f"Naive scheme (every point runs DEM in every Newton iteration, a fixed 3000 relaxation steps, the "
+    n = by.get("naive_3000", {})
+    md += [] if not n else [f"Naive scheme (every point runs DEM in every Newton iteration, a fixed 3000 relaxation steps, the "
            f"DEM fidelity of the default until 92a4325 otherwise, coarser than today's): {n['wall_s']:.0f} s, peak error {100 * n['peak_error']:.1f} %"
            + ("." if n["completed"] else f", and it stopped at an axial strain of {n['final_axial_strain']:g} "
               "(its step fell below the minimum) instead of 0.02.")]
-    if data["fastest_within_2pct"]:
+    if data["fastest_within_2pct"] and n:
         f = by[data["fastest_within_2pct"]]
         md += [f"Fastest complete setting within 2 % of the truth's peak: {f['name']}, {f['wall_s']:.1f} s, "
                f"{data['speedup_at_2pct_over_naive']:.1f}x less wall time than the naive scheme"
                + ("." if n["completed"] else " took to where it stopped (a lower bound of the speed-up).")]
     md += ["", "## Each knob changed from the example's default", "",
-           "![pareto](speed_vs_error_multiscale.png)", ""]
+           "![pareto](%s.png)" % prefix, ""]
     md += table([by["truth"]] + rows, front, front_l2)
     if len(ref_rows) > 1:
         md += ["", "## Each knob changed with the others at the reference", "",
                "The same knobs, each changed alone from the truth's settings (the sweep the issue asks for): "
                "the error of one knob without the default's other approximations.", "",
-               "![pareto](speed_vs_error_multiscale_reference.png)", ""]
+               "![pareto](%s_reference.png)" % prefix, ""]
         md += table(ref_rows, ref_front, ref_front_l2)
     if os.path.exists(os.path.join(outdir, "speed_vs_error_multiscale_refinement.md")):
         md += ["", "The truth against each knob one notch finer (its own error, `--refinement`): "
                "[speed_vs_error_multiscale_refinement.md](speed_vs_error_multiscale_refinement.md)."]
-    write_atomic(os.path.join(outdir, "speed_vs_error_multiscale.md"), "\n".join(md) + "\n")
+    write_atomic(os.path.join(outdir, prefix + ".md"), "\n".join(md) + "\n")
 
 
 if __name__ == "__main__":

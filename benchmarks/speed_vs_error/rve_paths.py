@@ -18,7 +18,7 @@ Curve of each example (stress tension positive in history.csv; p and q compressi
   triaxial, unload_reload: q against the time since the loading began (the stages are strain
     driven at fixed rates, so time is the strain path);
   cyclic_shear: the shear stress stress_xy against that time;
-  wetting_drying: stress_xy against the shear strain of its last stage (the shear after drying;
+  wetting_drying: stress_xy against the strain_xy (gamma / 2) of its last stage (the shear after drying;
     the wetting and drying stages are relaxations at held stress, whose duration depends on
     the step).
 Error: relative L2 of the mean curve against the reference's, over 100 points of the common
@@ -27,7 +27,8 @@ range, divided by the reference's largest |value|; the peak error is that of the
 after the saved cell is loaded; the preparation is not part of it, as in the cell study).
 
 Usage: rve_paths.py MENISCUS OUTDIR [--jobs N] [--work DIR]   (two runs at a time by default;
---work re-uses the runs DIR holds). Writes OUTDIR/speed_vs_error_rve_paths.json, .md and
+--work re-uses the runs DIR holds whose parameter files are the same: the saved packings are
+not compared, so take a fresh DIR once the examples' packing or Numerics change). Writes OUTDIR/speed_vs_error_rve_paths.json, .md and
 speed_vs_error_rve_paths.png (one Pareto chart per example).
 """
 import json
@@ -216,7 +217,7 @@ def report(data, outdir):
         for r in rows:
             if r["setting"] == "time_step_factor" and r["time_step_factor"] in (d["default_time_step_factor"], 0.3, 0.0125):
                 ax.plot(*zip(*r["curve"]), "--", lw=1, label="factor %g" % r["time_step_factor"])
-        ax.set_xlabel("shear strain of the last stage [-]" if e == "wetting_drying" else "time since loading began [s]")
+        ax.set_xlabel("strain_xy of the last stage [-] (gamma / 2)" if e == "wetting_drying" else "time since loading began [s]")
         ax.set_ylabel(("stress_xy [Pa] (tension positive)" if e in ("cyclic_shear", "wetting_drying")
                        else "q [Pa] (compression positive)") + ", mean of 3")
         ax.legend(fontsize=7)

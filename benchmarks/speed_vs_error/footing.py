@@ -1,0 +1,150 @@
+#!/usr/bin/python3
+"""Speed against error of the DEM fidelity knobs on the DEM footing
+(examples/bvp/footing_dem_dry.prm, 96 cells of 150 grains, pushed 2 mm as in the skipping
+study), whose settings (inertial number 5e-3, relaxation to 3e-3 of p) the footing variants
+and the vertical cuts share. skipping.py measures step skipping at these settings; this study
+measures the settings themselves.
+
+The reference refines the example's DEM knobs: inertial number 1.25e-3 and relaxation to 1e-3
+of p (the wet biaxial's truth has the same), with the example's Newton tolerance and load
+steps. Each knob is changed alone from the example's default; the same packings are used
+everywhere (the cells' seeds do not change). Error: relative L2 of the footing pressure
+against the settlement over 100 points of the common settlement range, over the reference's
+largest pressure (error); the error of the largest pressure; the error at the end of the
+common range. The noise floor is the default on another packing library against the reference:
+an error below it is not resolved by this one sample. A run that stops early (Newton below its minimum step) is marked incomplete and
+kept off the Pareto front.
+
+Usage: footing.py MENISCUS OUTDIR [--jobs N] [--work DIR]   (two runs at a time by default)
+Writes OUTDIR/speed_vs_error_footing.json, .md and .png.
+"""
+import json
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from multiscale import command_line, run_cases  # noqa: E402
+from report import pareto, resolved_pareto, write_atomic  # noqa: E402
+from rve_paths import errors  # noqa: E402
+from skipping import BASE, one  # noqa: E402
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+REFERENCE = {("DEM cells", "inertial number"): "1.25e-3", ("DEM cells", "relax stress tolerance"): "1e-3",
+             ("DEM cells", "maximum relax steps"): "6000"}
+# name -> (knob, value, overrides of the example's settings)
+CASES = {
+    "reference": ("reference", "", REFERENCE),
+    "default": ("default", "", {}),
+    "inertial_number_1e-2": ("inertial number", "1e-2", {("DEM cells", "inertial number"): "1e-2"}),
+    "inertial_number_2.5e-3": ("inertial number", "2.5e-3", {("DEM cells", "inertial number"): "2.5e-3"}),
+    "relax_stress_tolerance_1e-2": ("relax stress tolerance", "1e-2", {("DEM cells", "relax stress tolerance"): "1e-2"}),
+    "relax_stress_tolerance_1e-3": ("relax stress tolerance", "1e-3", {("DEM cells", "relax stress tolerance"): "1e-3",
+                                                                       ("DEM cells", "maximum relax steps"): "3000"}),
+    # the updates' time step (the packings are prepared at the Numerics factor 0.1 in every run)
+    "update_time_step_factor_0.2": ("update time step factor", "0.2", {("DEM cells", "update time step factor"): "0.2"}),
+    "update_time_step_factor_0.3": ("update time step factor", "0.3", {("DEM cells", "update time step factor"): "0.3"}),
+    "newton_tolerance_8e-2": ("Newton relative tolerance", "8e-2", {("Newton", "relative tolerance"): "8e-2"}),
+    "newton_tolerance_2e-2": ("Newton relative tolerance", "2e-2", {("Newton", "relative tolerance"): "2e-2"}),
+    # the default on another packing library (seeds 11, 12 instead of 1, 2): the spread of the
+    # answer with the sample, below which the knobs' errors are not resolved
+    "noise_floor": ("noise floor", "seed 11", {("DEM cells/Packing", "seed"): "11"}),
+}
+
+
+def loaded(curve):
+    return [(s, p) for s, p in curve if s > 0]
+
+
+def main():
+    meniscus, outdir, jobs, work = command_line("footing")
+    t0 = time.time()
+    # the reference first: it is the longest run
+    done = run_cases(jobs, one, *[(n, meniscus, work, n, c[2]) for n, c in CASES.items()])
+    ref = loaded(done["reference"]["curve"])
+    results = []
+    for name, (knob, value, _) in CASES.items():
+        r = done[name]
+        l2, peak, end = errors(loaded(r["curve"]), ref)
+        results.append({"name": name, "knob": knob, "value": value, "wall_s": r["wall_s"], "error": l2,
+                        "peak_error": peak, "end_error": end, "final_settlement_m": r["curve"][-1][0],
+                        "final_pressure_Pa": r["curve"][-1][1], "completed": r["completed"],
+                        "newton_iterations": r["newton_iterations"], "cell_updates": r["costs"]["cell_updates"],
+                        "curve": r["curve"]})
+    data = {"problem": "strip footing on dry DEM cells, examples/bvp/footing_dem_dry.prm pushed 2 mm (96 cells of "
+                       "150 grains)",
+            "reference": "inertial number 1.25e-3, relaxation to 1e-3 of p (6000 relax steps at most), the example's "
+                         "other settings",
+            "error_definition": "relative L2 of the footing pressure against the settlement over 100 points of the "
+                                "common range, over the reference's largest pressure (error); peak_error: of the "
+                                "largest pressure; end_error: at the end of the common range",
+            "jobs": jobs, "sum_of_run_wall_s": sum(r["wall_s"] for r in results), "results": results}
+    os.makedirs(outdir, exist_ok=True)
+    path = os.path.join(outdir, "speed_vs_error_footing.json")
+    write_atomic(path, json.dumps(data, indent=1))
+    report(data, outdir)
+    print(f"wrote {path} ({time.time() - t0:.0f} s)")
+
+
+def report(data, outdir):
+    rows = data["results"]
+    sweep = [r for r in rows if r["completed"] and r["name"] not in ("reference", "noise_floor")]
+    pts = [(r["wall_s"], max(r["error"], 1e-4)) for r in sweep]
+    floor = next(r["error"] for r in rows if r["name"] == "noise_floor")
+    front = set(sweep[i]["name"] for i in pareto(pts))
+    resolved = set(sweep[i]["name"] for i in resolved_pareto(pts, floor))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.5, 4.4))
+    for r in rows:
+        if r["name"] in ("reference", "noise_floor"):
+            continue
+        style = dict(marker="*", s=140, color="r", zorder=3) if r["name"] == "default" else dict(marker="o", s=30)
+        ax.scatter([r["wall_s"]], [max(r["error"], 1e-4)], label=r["name"], **style)
+    fr = sorted((r for r in sweep if r["name"] in front), key=lambda r: r["wall_s"])
+    ax.plot([r["wall_s"] for r in fr], [max(r["error"], 1e-4) for r in fr], "-", color="0.5", lw=0.8)
+    ax.axhline(floor, color="0.6", ls=":", label="noise floor")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time of one run [s] (one rank)")
+    ax.set_ylabel("relative L2 error of the footing pressure [-]")
+    ax.set_title("DEM footing: each knob from the default")
+    ax.legend(fontsize=6)
+    for r in rows:
+        if r["name"] in ("reference", "default") or r["name"] in front:
+            c = loaded(r["curve"])
+            bx.plot([1e3 * s for s, _ in c], [p for _, p in c], "k-" if r["name"] == "reference" else "--",
+                    lw=2 if r["name"] == "reference" else 1, label=r["name"])
+    bx.set_xlabel("settlement [mm]")
+    bx.set_ylabel("footing pressure [Pa] (compression positive)")
+    bx.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(outdir, "speed_vs_error_footing.png"), dpi=120)
+    plt.close(fig)
+    by = {r["name"]: r for r in rows}
+    md = ["# Speed against error: the DEM fidelity of the DEM footing", "", data["problem"] + ". Reference: " +
+          data["reference"] + ".", "",
+          "Error: " + data["error_definition"] + ". wall_s: one run on one rank, %d runs side by side "
+          "(`benchmarks/run.sh speed_vs_error_footing`; the runs add up to %.0f s)." % (
+              data["jobs"], data["sum_of_run_wall_s"]), "",
+          "Reference: %.0f s. Default (inertial number 5e-3, relaxation 3e-3): %.1f s, L2 %.4f, %s the strict "
+          "Pareto front, %s the front that ignores differences below the noise floor (L2 %.4f: the default on "
+          "another packing library)." % (
+              by["reference"]["wall_s"], by["default"]["wall_s"], by["default"]["error"],
+              "on" if "default" in front else "not on", "on" if "default" in resolved else "not on", floor), "",
+          "![pareto](speed_vs_error_footing.png)", "",
+          "| setting | knob | value | wall_s | L2 error | peak error | end error | cell updates | Newton its | complete | strict front | front above the floor |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        md.append("| %s | %s | %s | %.1f | %.4f | %.4f | %.4f | %d | %d | %s | %s | %s |" % (
+            r["name"], r["knob"], r["value"], r["wall_s"], r["error"], r["peak_error"], r["end_error"],
+            r["cell_updates"], r["newton_iterations"],
+            "yes" if r["completed"] else "no (%.2g m)" % r["final_settlement_m"], "yes" if r["name"] in front else "",
+            "yes" if r["name"] in resolved else ""))
+    write_atomic(os.path.join(outdir, "speed_vs_error_footing.md"), "\n".join(md) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -18,14 +18,13 @@ kept off the Pareto front.
 Usage: footing.py MENISCUS OUTDIR [--jobs N] [--work DIR]   (two runs at a time by default)
 Writes OUTDIR/speed_vs_error_footing.json, .md and .png.
 """
-import json
 import os
 import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import command_line, run_cases  # noqa: E402
-from report import pareto, resolved_pareto, write_atomic  # noqa: E402
+from report import pareto, publish, resolved_pareto, write_atomic  # noqa: E402
 from rve_paths import errors  # noqa: E402
 from skipping import BASE, one  # noqa: E402
 
@@ -83,11 +82,7 @@ def main():
                                 "common range, over the reference's largest pressure (error); peak_error: of the "
                                 "largest pressure; end_error: at the end of the common range",
             "jobs": jobs, "sum_of_run_wall_s": sum(r["wall_s"] for r in results), "results": results}
-    os.makedirs(outdir, exist_ok=True)
-    path = os.path.join(outdir, "speed_vs_error_footing.json")
-    write_atomic(path, json.dumps(data, indent=1))
-    report(data, outdir)
-    print(f"wrote {path} ({time.time() - t0:.0f} s)")
+    publish(data, outdir, "speed_vs_error_footing", report, t0)
 
 
 def report(data, outdir):

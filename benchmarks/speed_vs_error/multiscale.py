@@ -35,7 +35,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from report import pareto, write_atomic  # noqa: E402
+from report import pareto, publish, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -196,6 +196,8 @@ def around_truth_cases():
         for value in values:
             if knob in ("inertial_number", "relax_stress_tolerance", "tangent"):
                 ov = {("DEM cells", knob.replace("_", " ")): value}
+            elif knob == "time_step_factor":  # 0.2, the default's value, is not in its sweep
+                ov = {("DEM cells", "update time step factor"): value}
             else:
                 ov = dict(next(o for v, o in KNOBS[knob] if v == value))
             merged = dict(TRUTH)
@@ -425,11 +427,7 @@ def main():
             "sum_of_run_wall_s": sum(r["wall_s"] for r in results),
             "speedup_at_2pct_over_naive": (naive["wall_s"] / fastest_ok["wall_s"]) if fastest_ok and naive else None,
             "fastest_within_2pct": fastest_ok["name"] if fastest_ok else None, "only": only, "results": results}
-    os.makedirs(outdir, exist_ok=True)
-    path = os.path.join(outdir, prefix + ".json")
-    write_atomic(path, json.dumps(data, indent=1))
-    report(data, outdir, prefix)
-    print(f"wrote {path} ({time.time() - t0:.0f} s)")
+    publish(data, outdir, prefix, lambda d, o: report(d, o, prefix), t0)
 
 
 def chart(rows, numeric, front, title, path):

@@ -11,6 +11,7 @@ Usage: report.py RESULTS.json OUTDIR
 import json
 import os
 import sys
+import time
 
 import matplotlib
 
@@ -24,6 +25,15 @@ def write_atomic(path, text):
     with open(tmp, "w") as f:
         f.write(text)
     os.replace(tmp, path)
+
+
+def publish(data, outdir, stem, report, t0):
+    """OUTDIR/STEM.json (atomically), then report(data, outdir) for the Markdown and charts."""
+    os.makedirs(outdir, exist_ok=True)
+    path = os.path.join(outdir, stem + ".json")
+    write_atomic(path, json.dumps(data, indent=1))
+    report(data, outdir)
+    print(f"wrote {path} ({time.time() - t0:.0f} s)")
 
 
 def pareto(points):

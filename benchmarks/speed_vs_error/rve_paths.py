@@ -31,14 +31,13 @@ Usage: rve_paths.py MENISCUS OUTDIR [--jobs N] [--work DIR]   (two runs at a tim
 not compared, so take a fresh DIR once the examples' packing or Numerics change). Writes OUTDIR/speed_vs_error_rve_paths.json, .md and
 speed_vs_error_rve_paths.png (one Pareto chart per example).
 """
-import json
 import os
 import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import command_line, parameters, run_bvp, run_cases  # noqa: E402
-from report import pareto, resolved_pareto, write_atomic  # noqa: E402
+from report import pareto, publish, resolved_pareto, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -180,12 +179,8 @@ def main():
         data["examples"][e] = {"file": example_file(e), "default_time_step_factor": float(default_factor(e)),
                                "reference_wall_s": sum(r["wall_s"] for r in runs[REFERENCE]) / SEEDS,
                                "reference_curve": ref, "noise_floor": floor, "results": rows}
-    data["campaign_s"] = time.time() - t0
-    os.makedirs(outdir, exist_ok=True)
-    path = os.path.join(outdir, "speed_vs_error_rve_paths.json")
-    write_atomic(path, json.dumps(data, indent=1))
-    report(data, outdir)
-    print(f"wrote {path} ({data['campaign_s']:.0f} s)")
+    data["sum_of_test_wall_s"] = sum(r["wall_s"] for r in done.values())
+    publish(data, outdir, "speed_vs_error_rve_paths", report, t0)
 
 
 def report(data, outdir):
@@ -193,7 +188,8 @@ def report(data, outdir):
     md = ["# Speed against error: the time step on the RVE examples' paths", "",
           data["problem"] + ". Reference: " + data["reference"] + "; noise floor: " + data["noise_floor"] + ".", "",
           "Error: " + data["error_definition"] + ". wall_s: one test (one of three packings), %d tests side by side "
-          "(`benchmarks/run.sh speed_vs_error_rve_paths`, %.0f s)." % (data["jobs"], data["campaign_s"]), "",
+          "(`benchmarks/run.sh speed_vs_error_rve_paths`; the tests add up to %.0f s)." % (
+              data["jobs"], data["sum_of_test_wall_s"]), "",
           "![charts](speed_vs_error_rve_paths.png)", ""]
     for col, (e, d) in enumerate(data["examples"].items()):
         rows = d["results"]

@@ -13,14 +13,13 @@ the relative error of the final pressure.
 Usage: skipping.py MENISCUS OUTDIR [--jobs N] [--work DIR]
 Writes OUTDIR/speed_vs_error_skipping.json, .md and .png.
 """
-import json
 import os
 import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import command_line, run_bvp, run_cases  # noqa: E402
-from report import pareto, write_atomic  # noqa: E402
+from report import pareto, publish, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -104,11 +103,7 @@ def main():
             "error_definition": "relative L2 of the footing pressure over the settlement steps, over the "
                                 "reference's largest pressure",
             "point_steps": 96 * 20, "jobs": jobs, "results": results}
-    os.makedirs(outdir, exist_ok=True)
-    path = os.path.join(outdir, "speed_vs_error_skipping.json")
-    write_atomic(path, json.dumps(data, indent=1))
-    report(data, outdir)
-    print(f"wrote {path} ({time.time() - t0:.0f} s)")
+    publish(data, outdir, "speed_vs_error_skipping", report, t0)
 
 
 def report(data, outdir):

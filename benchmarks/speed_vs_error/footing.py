@@ -26,7 +26,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import command_line, run_cases  # noqa: E402
 from report import pareto, publish, resolved_pareto, write_atomic  # noqa: E402
 from rve_paths import errors  # noqa: E402
-from skipping import BASE, one  # noqa: E402
+from skipping import one  # noqa: E402
 
 import matplotlib  # noqa: E402
 

@@ -15,8 +15,10 @@ common range. The noise floor is the default on another packing library against 
 an error below it is not resolved by this one sample. A run that stops early (Newton below its minimum step) is marked incomplete and
 kept off the Pareto front.
 
-Usage: footing.py MENISCUS OUTDIR [--jobs N] [--work DIR]   (two runs at a time by default)
-Writes OUTDIR/speed_vs_error_footing.json, .md and .png.
+With --wet, the same study of the wet footing (footing_dem_wet.prm: the dry file at w = 1 %).
+
+Usage: footing.py MENISCUS OUTDIR [--jobs N] [--work DIR] [--wet]   (two runs at a time by default)
+Writes OUTDIR/speed_vs_error_footing.json, .md and .png (speed_vs_error_footing_wet.* with --wet).
 """
 import os
 import sys
@@ -59,11 +61,18 @@ def loaded(curve):
     return [(s, p) for s, p in curve if s > 0]
 
 
+# footing_dem_wet.prm is footing_dem_dry.prm at this water content (its only other entry is the
+# output directory)
+WET = {("DEM cells", "water content"): "0.01"}
+
+
 def main():
     meniscus, outdir, jobs, work = command_line("footing")
+    wet = "--wet" in sys.argv
     t0 = time.time()
     # the reference first: it is the longest run
-    done = run_cases(jobs, one, *[(n, meniscus, work, n, c[2]) for n, c in CASES.items()])
+    done = run_cases(jobs, one, *[(n, meniscus, work, ("wet_" if wet else "") + n, {**c[2], **(WET if wet else {})})
+                                  for n, c in CASES.items()])
     ref = loaded(done["reference"]["curve"])
     results = []
     for name, (knob, value, _) in CASES.items():
@@ -74,18 +83,19 @@ def main():
                         "final_pressure_Pa": r["curve"][-1][1], "completed": r["completed"],
                         "newton_iterations": r["newton_iterations"], "cell_updates": r["costs"]["cell_updates"],
                         "curve": r["curve"]})
-    data = {"problem": "strip footing on dry DEM cells, examples/bvp/footing_dem_dry.prm pushed 2 mm (96 cells of "
-                       "150 grains)",
+    data = {"problem": "strip footing on %s DEM cells, examples/bvp/footing_dem_%s.prm pushed 2 mm (96 cells of "
+                       "150 grains)" % (("wet (w = 1 %)", "wet") if wet else ("dry", "dry")), "wet": wet,
             "reference": "inertial number 1.25e-3, relaxation to 1e-3 of p (6000 relax steps at most), the example's "
                          "other settings",
             "error_definition": "relative L2 of the footing pressure against the settlement over 100 points of the "
                                 "common range, over the reference's largest pressure (error); peak_error: of the "
                                 "largest pressure; end_error: at the end of the common range",
             "jobs": jobs, "sum_of_run_wall_s": sum(r["wall_s"] for r in results), "results": results}
-    publish(data, outdir, "speed_vs_error_footing", report, t0)
+    publish(data, outdir, "speed_vs_error_footing" + ("_wet" if wet else ""), report, t0)
 
 
 def report(data, outdir):
+    stem = "speed_vs_error_footing" + ("_wet" if data.get("wet") else "")
     rows = data["results"]
     sweep = [r for r in rows if r["completed"] and r["name"] not in ("reference", "noise_floor")]
     pts = [(r["wall_s"], max(r["error"], 1e-4)) for r in sweep]
@@ -105,7 +115,7 @@ def report(data, outdir):
     ax.set_yscale("log")
     ax.set_xlabel("wall time of one run [s] (one rank)")
     ax.set_ylabel("relative L2 error of the footing pressure [-]")
-    ax.set_title("DEM footing: each knob from the default")
+    ax.set_title("%s DEM footing: each knob from the default" % ("wet" if data.get("wet") else "dry"))
     ax.legend(fontsize=6)
     for r in rows:
         if r["name"] in ("reference", "default") or r["name"] in front:
@@ -116,20 +126,20 @@ def report(data, outdir):
     bx.set_ylabel("footing pressure [Pa] (compression positive)")
     bx.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(outdir, "speed_vs_error_footing.png"), dpi=120)
+    fig.savefig(os.path.join(outdir, stem + ".png"), dpi=120)
     plt.close(fig)
     by = {r["name"]: r for r in rows}
     md = ["# Speed against error: the DEM fidelity of the DEM footing", "", data["problem"] + ". Reference: " +
           data["reference"] + ".", "",
           "Error: " + data["error_definition"] + ". wall_s: one run on one rank, %d runs side by side "
-          "(`benchmarks/run.sh speed_vs_error_footing`; the runs add up to %.0f s)." % (
-              data["jobs"], data["sum_of_run_wall_s"]), "",
+          "(`benchmarks/run.sh speed_vs_error_footing%s`; the runs add up to %.0f s)." % (
+              data["jobs"], " --wet" if data.get("wet") else "", data["sum_of_run_wall_s"]), "",
           "Reference: %.0f s. Default (inertial number 5e-3, relaxation 3e-3): %.1f s, L2 %.4f, %s the strict "
           "Pareto front, %s the front that ignores differences below the noise floor (L2 %.4f: the default on "
           "another packing library)." % (
               by["reference"]["wall_s"], by["default"]["wall_s"], by["default"]["error"],
               "on" if "default" in front else "not on", "on" if "default" in resolved else "not on", floor), "",
-          "![pareto](speed_vs_error_footing.png)", "",
+          "![pareto](%s.png)" % stem, "",
           "| setting | knob | value | wall_s | L2 error | peak error | end error | cell updates | Newton its | complete | strict front | front above the floor |",
           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -138,7 +148,7 @@ def report(data, outdir):
             r["cell_updates"], r["newton_iterations"],
             "yes" if r["completed"] else "no (%.2g m)" % r["final_settlement_m"], "yes" if r["name"] in front else "",
             "yes" if r["name"] in resolved else ""))
-    write_atomic(os.path.join(outdir, "speed_vs_error_footing.md"), "\n".join(md) + "\n")
+    write_atomic(os.path.join(outdir, stem + ".md"), "\n".join(md) + "\n")
 
 
 if __name__ == "__main__":

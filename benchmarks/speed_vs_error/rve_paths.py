@@ -1,12 +1,13 @@
 #!/usr/bin/python3
 """Speed against error of the time step on the RVE examples' own loading paths: triaxial
-compression, unload-reload, cyclic simple shear (wet) and shear after wetting and drying
-(examples/rve/*.prm). The cell study (bench_speed_vs_error) measures every knob on monotonic
+compression, unload-reload, cyclic simple shear (wet), shear after wetting and drying, and
+isotropic loading and unloading (examples/rve/*.prm). The cell study (bench_speed_vs_error) measures every knob on monotonic
 simple shear; these paths also unload, reverse and change water, where a coarse step could
 err differently.
 
-The examples' packing (400 grains at 300 Pa, their seed; the four share it) and two more seeds
-are prepared once (their Packing, Material dry, Numerics), saved, and every setting runs the
+Each example's packing (400 grains at 300 Pa, their seed, shared by the first four; the
+isotropic example's own) and two more seeds are prepared once (Packing, Material dry,
+Numerics), saved, and every setting runs the
 example's stages from the saved cells (Packing 'cell file', Numerics 'keep saved time step =
 false'), so that the settings differ only in the time step of the loading path. A setting's
 curve is the mean of its three packings. The reference is the time-step factor 0.025, and its
@@ -15,6 +16,8 @@ factor on three other packings against the reference: errors below it are not re
 three-packing ensemble.
 
 Curve of each example (stress tension positive in history.csv; p and q compression positive):
+  isotropic: the volumetric strain at the end of each of its relaxations (to 5 kPa, then to
+    2 kPa), from the loaded cell (its own packing, 1 kPa, k_n = 1e4 N/m);
   triaxial, unload_reload: q against the time since the loading began (the stages are strain
     driven at fixed rates, so time is the strain path);
   cyclic_shear: the shear stress stress_xy against that time;
@@ -27,10 +30,11 @@ range, divided by the reference's largest |value|; the peak error is that of the
 after the saved cell is loaded; the preparation is not part of it, as in the cell study).
 
 Usage: rve_paths.py MENISCUS OUTDIR [--jobs N] [--work DIR]   (two runs at a time by default;
---work re-uses the runs DIR holds whose parameter files are the same: the saved packings are
-not compared, so take a fresh DIR once the examples' packing or Numerics change). Writes OUTDIR/speed_vs_error_rve_paths.json, .md and
+--work re-uses the runs DIR holds whose parameter files are the same; a packing's directory is
+named by its preparation's entries, so a changed packing is prepared and run anew). Writes OUTDIR/speed_vs_error_rve_paths.json, .md and
 speed_vs_error_rve_paths.png (one Pareto chart per example).
 """
+import hashlib
 import os
 import sys
 import time
@@ -44,7 +48,7 @@ import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-EXAMPLES = ["triaxial", "unload_reload", "cyclic_shear", "wetting_drying"]
+EXAMPLES = ["triaxial", "unload_reload", "cyclic_shear", "wetting_drying", "isotropic"]
 FACTORS = ["0.0125", "0.025", "0.05", "0.1", "0.2", "0.3", "0.4"]
 REFERENCE, REFINED = "0.025", "0.0125"
 SEEDS, FLOOR_SEEDS = 3, 3  # the ensemble, and the other packings of the noise floor
@@ -67,16 +71,25 @@ def packing_entries(example):
     return keep
 
 
-def prepare(meniscus, work, seed):
-    """The examples' preparation alone (no stages, dry) with the seed shifted by `seed`, saved;
-    returns the cell file. The examples share their packing (checked in main)."""
-    entries = packing_entries(EXAMPLES[0])
+def packing_tag(example):
+    """Examples with the same packing share its preparation: '' for the first example's, else the
+    name of the first example that has it."""
+    first = next(e for e in EXAMPLES if packing_entries(e) == packing_entries(example))
+    return "" if first == EXAMPLES[0] else first + "_"
+
+
+def prepare(meniscus, work, example, seed):
+    """The example's preparation alone (no stages, dry) with the seed shifted by `seed`, saved;
+    returns the cell file."""
+    entries = packing_entries(example)
     entries[("Packing", "seed")] = str(int(entries[("Packing", "seed")]) + seed)
-    base = os.path.join(work, f"packing_base_{seed}.prm")
+    base = os.path.join(work, f"packing_base_{packing_tag(example)}{seed}.prm")
     text = "".join((f"subsection {sec}\nset {key} = {value}\nend\n" if sec else f"set {key} = {value}\n")
                    for (sec, key), value in sorted(entries.items()))
     write_atomic(base, "set number of stages = 0\n" + text)
-    name = f"packing_{seed}"
+    # the name carries the preparation's entries, so that a test re-used from --work DIR never
+    # ran on a packing prepared otherwise (its parameter file names the cell file)
+    name = f"packing_{packing_tag(example)}{seed}_{hashlib.sha1(text.encode()).hexdigest()[:10]}"
     run_bvp(meniscus, work, name, {("", "save final cell"): "true"}, base, "rve", RVE_QUIET)
     return os.path.abspath(os.path.join(work, name, "final.cell"))
 
@@ -86,6 +99,11 @@ def curve(example, summary, rows):
     labels = [s["label"] for s in summary["results"]["stages"]]
     first = next(k for k, label in enumerate(labels) if label not in ("prepare", "wet"))
     stage = [int(float(r["stage [-]"])) for r in rows]
+    if example == "isotropic":
+        # relaxations to stress targets: the volumetric strain at the end of each, from the loaded cell
+        stages = summary["results"]["stages"]
+        tr = [sum(st["strain"][k] for k in (0, 4, 8)) for st in stages]
+        return [(float(k), tr[k] - tr[0]) for k in range(1, len(stages))]
     if example == "wetting_drying":
         return [(float(r["strain_xy [-]"]), float(r["stress_xy [Pa]"]))
                 for r, k in zip(rows, stage) if k == len(labels) - 1]
@@ -134,17 +152,16 @@ def errors(c, ref):
 def main():
     meniscus, outdir, jobs, work = command_line("rve_paths")
     t0 = time.time()
-    for e in EXAMPLES[1:]:
-        if packing_entries(e) != packing_entries(EXAMPLES[0]):
-            sys.exit(f"{example_file(e)}: its packing differs from {example_file(EXAMPLES[0])}'s; "
-                     "this study prepares one set of packings for all examples")
-    cells = run_cases(jobs, prepare, *[(s, meniscus, work, s) for s in range(SEEDS + FLOOR_SEEDS)])
+    groups = {packing_tag(e): e for e in reversed(EXAMPLES)}  # one preparation per distinct packing
+    cells = run_cases(jobs, prepare, *[((t, s), meniscus, work, e, s) for t, e in groups.items()
+                                       for s in range(SEEDS + FLOOR_SEEDS)])
     tests = []
     for e in EXAMPLES:
+        cell = {s: cells[packing_tag(e), s] for s in range(SEEDS + FLOOR_SEEDS)}
         for s in range(SEEDS):
-            tests += [(f"{e}/{f}/{s}", meniscus, work, e, cells[s], f, s) for f in FACTORS]
+            tests += [(f"{e}/{f}/{s}", meniscus, work, e, cell[s], f, s) for f in FACTORS]
         for s in range(SEEDS, SEEDS + FLOOR_SEEDS):
-            tests.append((f"{e}/floor/{s}", meniscus, work, e, cells[s], default_factor(e), s))
+            tests.append((f"{e}/floor/{s}", meniscus, work, e, cell[s], default_factor(e), s))
     # the longest first, so that the pool does not end on one long run
     tests.sort(key=lambda a: -(1.0 / float(a[5])) * (4 if a[3] == "cyclic_shear" else 1))
     done = run_cases(jobs, one, *tests)
@@ -213,9 +230,11 @@ def report(data, outdir):
         for r in rows:
             if r["setting"] == "time_step_factor" and r["time_step_factor"] in (d["default_time_step_factor"], 0.3, 0.0125):
                 ax.plot(*zip(*r["curve"]), "--", lw=1, label="factor %g" % r["time_step_factor"])
-        ax.set_xlabel("strain_xy of the last stage [-] (gamma / 2)" if e == "wetting_drying" else "time since loading began [s]")
-        ax.set_ylabel(("stress_xy [Pa] (tension positive)" if e in ("cyclic_shear", "wetting_drying")
-                       else "q [Pa] (compression positive)") + ", mean of 3")
+        ax.set_xlabel({"wetting_drying": "strain_xy of the last stage [-] (gamma / 2)",
+                       "isotropic": "end of stage"}.get(e, "time since loading began [s]"))
+        ax.set_ylabel({"cyclic_shear": "stress_xy [Pa] (tension positive)", "wetting_drying": "stress_xy [Pa] (tension positive)",
+                       "isotropic": "volumetric strain [-] (extension positive)"}.get(e, "q [Pa] (compression positive)")
+                      + ", mean of 3")
         ax.legend(fontsize=7)
         md += ["## " + e, "", "`%s`, default time-step factor %g; reference %.1f s per test; noise floor L2 %.3f." % (
                    d["file"], d["default_time_step_factor"], d["reference_wall_s"], d["noise_floor"]), "",

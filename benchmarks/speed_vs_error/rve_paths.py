@@ -226,10 +226,11 @@ def report(data, outdir):
         ax.set_title(e)
         ax.legend(fontsize=7)
         ax = axes[1][col]
-        ax.plot(*zip(*d["reference_curve"]), "k-", lw=2, label="reference %s" % data["reference"].split(";")[0])
+        mark = "o" if e == "isotropic" else None  # two stage ends, not a curve
+        ax.plot(*zip(*d["reference_curve"]), "k-", lw=2, marker=mark, label="reference %s" % data["reference"].split(";")[0])
         for r in rows:
             if r["setting"] == "time_step_factor" and r["time_step_factor"] in (d["default_time_step_factor"], 0.3, 0.0125):
-                ax.plot(*zip(*r["curve"]), "--", lw=1, label="factor %g" % r["time_step_factor"])
+                ax.plot(*zip(*r["curve"]), "--", lw=1, marker=mark, label="factor %g" % r["time_step_factor"])
         ax.set_xlabel({"wetting_drying": "strain_xy of the last stage [-] (gamma / 2)",
                        "isotropic": "end of stage"}.get(e, "time since loading began [s]"))
         ax.set_ylabel({"cyclic_shear": "stress_xy [Pa] (tension positive)", "wetting_drying": "stress_xy [Pa] (tension positive)",

@@ -26,8 +26,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import command_line, run_cases  # noqa: E402
-from report import pareto, publish, resolved_pareto, write_atomic  # noqa: E402
-from rve_paths import errors  # noqa: E402
+from report import curve_errors, pareto, publish, resolved_pareto, write_atomic  # noqa: E402
 from skipping import one  # noqa: E402
 
 import matplotlib  # noqa: E402
@@ -77,7 +76,7 @@ def main():
     results = []
     for name, (knob, value, _) in CASES.items():
         r = done[name]
-        l2, peak, end = errors(loaded(r["curve"]), ref)
+        l2, peak, end = curve_errors(loaded(r["curve"]), ref)
         results.append({"name": name, "knob": knob, "value": value, "wall_s": r["wall_s"], "error": l2,
                         "peak_error": peak, "end_error": end, "final_settlement_m": r["curve"][-1][0],
                         "final_pressure_Pa": r["curve"][-1][1], "completed": r["completed"],

@@ -251,7 +251,7 @@ def effective_parameters(meniscus, text, command="bvp"):
     return {**_defaults[meniscus, command], **parameters(text)}
 
 
-def run_bvp(meniscus, work, name, overrides, base=BASE, command="bvp", quiet=BVP_QUIET):
+def run_meniscus(meniscus, work, name, overrides, base=BASE, command="bvp", quiet=BVP_QUIET):
     """One run (meniscus COMMAND) of BASE with the overrides, in WORK/NAME, skipped if WORK
     already holds its complete results for the same effective parameters (re-analysis; a build
     with other defaults is not detected). Returns (summary, history rows)."""
@@ -271,7 +271,7 @@ def run_bvp(meniscus, work, name, overrides, base=BASE, command="bvp", quiet=BVP
 
 
 def run(meniscus, work, name, overrides):
-    summary, rows = run_bvp(meniscus, work, name, overrides)
+    summary, rows = run_meniscus(meniscus, work, name, overrides)
     curve = [(float(r["axial_strain [-]"]), float(r["deviator_stress [Pa]"])) for r in rows]
     results = summary["results"]
     return {"name": name, "wall_s": summary["wall_time_s"], "curve": curve, "completed": bool(results["completed"]),
@@ -350,9 +350,12 @@ def refinement(meniscus, outdir, jobs, work):
             "truth": {"wall_s": truth["wall_s"], "peak_deviator_Pa": max(q for _, q in truth["curve"]),
                       "completed": truth["completed"], "steps": truth["steps"], "curve": truth["curve"]},
             "jobs": jobs, "sum_of_run_wall_s": truth["wall_s"] + sum(r["wall_s"] for r in rows), "results": rows}
-    os.makedirs(outdir, exist_ok=True)
-    path = os.path.join(outdir, "speed_vs_error_multiscale_refinement.json")
-    write_atomic(path, json.dumps(data, indent=1))
+    publish(data, outdir, "speed_vs_error_multiscale_refinement", refinement_report, t0)
+
+
+def refinement_report(data, outdir):
+    truth, rows, jobs = data["truth"], data["results"], data["jobs"]
+    truth_peak_strain = max(truth["curve"], key=lambda p: p[1])[0]
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     ax.plot(*zip(*truth["curve"]), "k-", lw=2, label="truth")
     for r in rows:
@@ -379,7 +382,6 @@ def refinement(meniscus, outdir, jobs, work):
                   f"{'-' if r['truth_peak_error'] is None else format(r['truth_peak_error'], '.4f')} | {r['truth_l2_error']:.4f} | {r['truth_final_error']:.4f} | {r['steps']} | "
                   f"{'yes' if r['completed'] else 'no (' + format(r['final_axial_strain'], '.4f') + ')'} |")
     write_atomic(os.path.join(outdir, "speed_vs_error_multiscale_refinement.md"), "\n".join(md) + "\n")
-    print(f"wrote {path} ({time.time() - t0:.0f} s)")
 
 
 def main():

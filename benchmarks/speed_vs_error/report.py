@@ -36,6 +36,35 @@ def publish(data, outdir, stem, report, t0):
     print(f"wrote {path} ({time.time() - t0:.0f} s)")
 
 
+def interpolate(c, x):
+    """y of the piecewise linear curve c [(x, y), ...] (x rising) at x, held beyond its ends."""
+    for (x0, y0), (x1, y1) in zip(c, c[1:]):
+        if x0 <= x <= x1:
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0) if x1 > x0 else y1
+    return c[-1][1] if x >= c[-1][0] else c[0][1]
+
+
+def mean_curve(curves, n=100):
+    """The mean of curves on n points of their common x range (x rising along each curve: the
+    time, or the monotonic shear strain of the last stage)."""
+    lo = max(c[0][0] for c in curves)
+    hi = min(c[-1][0] for c in curves)
+    xs = [lo + (hi - lo) * k / (n - 1) for k in range(n)]
+    return [(x, sum(interpolate(c, x) for c in curves) / len(curves)) for x in xs]
+
+
+def curve_errors(c, ref):
+    """(L2, peak, end) errors of curve c against ref over 100 points of their common x range,
+    each over the largest |y| of ref: the RMS difference, that of the largest |y|, the last point's."""
+    scale = max(abs(y) for _, y in ref)
+    lo, hi = max(c[0][0], ref[0][0]), min(c[-1][0], ref[-1][0])
+    xs = [lo + (hi - lo) * k / 99 for k in range(100)]
+    d = [interpolate(c, x) - interpolate(ref, x) for x in xs]
+    l2 = (sum(v * v for v in d) / len(d)) ** 0.5 / scale
+    peak = abs(max(abs(y) for _, y in c) - scale) / scale
+    return l2, peak, abs(d[-1]) / scale
+
+
 def pareto(points):
     """Indices of the points no other point beats in both wall time and error."""
     front = []

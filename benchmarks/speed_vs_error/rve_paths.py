@@ -40,8 +40,8 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from multiscale import command_line, parameters, run_bvp, run_cases  # noqa: E402
-from report import pareto, publish, resolved_pareto, write_atomic  # noqa: E402
+from multiscale import command_line, parameters, run_meniscus, run_cases  # noqa: E402
+from report import curve_errors, mean_curve, pareto, publish, resolved_pareto, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -90,63 +90,36 @@ def prepare(meniscus, work, example, seed):
     # the name carries the preparation's entries, so that a test re-used from --work DIR never
     # ran on a packing prepared otherwise (its parameter file names the cell file)
     name = f"packing_{packing_tag(example)}{seed}_{hashlib.sha1(text.encode()).hexdigest()[:10]}"
-    run_bvp(meniscus, work, name, {("", "save final cell"): "true"}, base, "rve", RVE_QUIET)
+    run_meniscus(meniscus, work, name, {("", "save final cell"): "true"}, base, "rve", RVE_QUIET)
     return os.path.abspath(os.path.join(work, name, "final.cell"))
 
 
 def curve(example, summary, rows):
     """The example's response: (x, y) over its loading path (see the module's docstring)."""
-    labels = [s["label"] for s in summary["results"]["stages"]]
-    first = next(k for k, label in enumerate(labels) if label not in ("prepare", "wet"))
-    stage = [int(float(r["stage [-]"])) for r in rows]
+    stages = summary["results"]["stages"]
     if example == "isotropic":
         # relaxations to stress targets: the volumetric strain at the end of each, from the loaded cell
-        stages = summary["results"]["stages"]
         tr = [sum(st["strain"][k] for k in (0, 4, 8)) for st in stages]
         return [(float(k), tr[k] - tr[0]) for k in range(1, len(stages))]
+    stage = [int(float(r["stage [-]"])) for r in rows]
     if example == "wetting_drying":
         return [(float(r["strain_xy [-]"]), float(r["stress_xy [Pa]"]))
-                for r, k in zip(rows, stage) if k == len(labels) - 1]
+                for r, k in zip(rows, stage) if k == len(stages) - 1]
+    first = next(k for k, st in enumerate(stages) if st["label"] not in ("prepare", "wet"))
     # the loading starts where the stage before it ended (its last history row)
-    t0 = float([r for r, k in zip(rows, stage) if k < first][-1]["time [s]"])
+    start = [r for r, k in zip(rows, stage) if k < first][-1]
+    t0 = float(start["time [s]"])
     y = "stress_xy [Pa]" if example == "cyclic_shear" else "q [Pa]"
-    return [(0.0, float([r for r, k in zip(rows, stage) if k < first][-1][y]))] + [
-        (float(r["time [s]"]) - t0, float(r[y])) for r, k in zip(rows, stage) if k >= first]
+    return [(0.0, float(start[y]))] + [(float(r["time [s]"]) - t0, float(r[y])) for r, k in zip(rows, stage) if k >= first]
 
 
 def one(meniscus, work, example, cell_file, factor, seed):
-    summary, rows = run_bvp(meniscus, work, f"{example}_dt{factor}_{seed}",
+    summary, rows = run_meniscus(meniscus, work, f"{example}_dt{factor}_{seed}",
                             {("Packing", "cell file"): cell_file, ("Numerics", "keep saved time step"): "false",
                              ("Numerics", "time step factor"): factor}, example_file(example), "rve", RVE_QUIET)
     stages = summary["results"]["stages"]
     return {"wall_s": sum(s["wall_s"] for s in stages if s["label"] != "prepare"),
             "curve": curve(example, summary, rows), "steps": summary["results"]["time_steps"]}
-
-
-def interpolate(c, x):
-    for (x0, y0), (x1, y1) in zip(c, c[1:]):
-        if x0 <= x <= x1:
-            return y0 + (y1 - y0) * (x - x0) / (x1 - x0) if x1 > x0 else y1
-    return c[-1][1] if x >= c[-1][0] else c[0][1]
-
-
-def mean_curve(curves, n=100):
-    """The mean of curves on n points of their common x range (x rising along each curve: the
-    time, or the monotonic shear strain of the last stage)."""
-    lo = max(c[0][0] for c in curves)
-    hi = min(c[-1][0] for c in curves)
-    xs = [lo + (hi - lo) * k / (n - 1) for k in range(n)]
-    return [(x, sum(interpolate(c, x) for c in curves) / len(curves)) for x in xs]
-
-
-def errors(c, ref):
-    scale = max(abs(y) for _, y in ref)
-    lo, hi = max(c[0][0], ref[0][0]), min(c[-1][0], ref[-1][0])
-    xs = [lo + (hi - lo) * k / 99 for k in range(100)]
-    d = [interpolate(c, x) - interpolate(ref, x) for x in xs]
-    l2 = (sum(v * v for v in d) / len(d)) ** 0.5 / scale
-    peak = abs(max(abs(y) for _, y in c) - scale) / scale
-    return l2, peak, abs(d[-1]) / scale
 
 
 def main():
@@ -182,7 +155,7 @@ def main():
         for k, v in runs.items():
             if k == REFERENCE:
                 continue
-            l2, peak, end = errors(means[k], ref)
+            l2, peak, end = curve_errors(means[k], ref)
             rows.append({"setting": "noise_floor" if k == "floor" else "time_step_factor", "time_step_factor":
                          float(default_factor(e) if k == "floor" else k), "wall_s": sum(r["wall_s"] for r in v) / len(v),
                          "error": l2, "peak_error": peak, "end_error": end, "steps": [r["steps"] for r in v],
@@ -242,10 +215,10 @@ def report(data, outdir):
                "| setting | time-step factor | wall_s | L2 error | peak error | end error | strict front | front above the floor |",
                "|---|---|---|---|---|---|---|---|"]
         for r in sorted(rows, key=lambda r: (r["setting"] != "time_step_factor", r["time_step_factor"])):
-            mark = " (default)" if r["setting"] == "time_step_factor" and r["time_step_factor"] == d["default_time_step_factor"] else ""
+            default = " (default)" if r["setting"] == "time_step_factor" and r["time_step_factor"] == d["default_time_step_factor"] else ""
             md.append("| %s%s | %g | %.2f | %.4f | %.4f | %.4f | %s | %s |" % (
                 r["setting"] if r["time_step_factor"] != float(REFINED) or r["setting"] == "noise_floor" else "refinement of the reference",
-                mark, r["time_step_factor"], r["wall_s"], r["error"], r["peak_error"], r["end_error"],
+                default, r["time_step_factor"], r["wall_s"], r["error"], r["peak_error"], r["end_error"],
                 "yes" if r.get("on_front") else ("-" if "on_front" not in r else "no"),
                 "yes" if r.get("on_resolved_front") else ("-" if "on_resolved_front" not in r else "no")))
         md.append("")

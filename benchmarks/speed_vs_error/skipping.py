@@ -18,7 +18,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from multiscale import command_line, run_bvp, run_cases  # noqa: E402
+from multiscale import command_line, run_meniscus, run_cases  # noqa: E402
 from report import pareto, publish, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
@@ -65,7 +65,7 @@ CASES = {
 def one(meniscus, work, name, overrides):
     ov = dict(COMMON)
     ov.update(overrides)
-    summary, rows = run_bvp(meniscus, work, name, ov, BASE)
+    summary, rows = run_meniscus(meniscus, work, name, ov, BASE)
     res = summary["results"]
     curve = [(float(r["settlement [m]"]), float(r["footing_pressure [Pa]"])) for r in rows]
     return {"wall_s": summary["wall_time_s"], "curve": curve, "completed": bool(res["completed"]),

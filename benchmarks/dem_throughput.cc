@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/output_argument.h"
 #include "dem/program.h"
 
 using namespace meniscus;
@@ -182,11 +183,8 @@ std::vector<double> interleaved_ratios(const PeriodicCell &small_warm, const Per
 
 int main(int argc, char **argv)
 {
-  if (argc < 2)
-    {
-      std::fprintf(stderr, "usage: %s OUT.json [sizes...]\n", argv[0]);
-      return 2;
-    }
+  if (!bench::output_argument_ok(argv[0], argc > 1 ? argv[1] : nullptr, "OUT.json [sizes...]"))
+    return 2;
   std::vector<std::size_t> sizes;
   for (int k = 2; k < argc; ++k)
     {

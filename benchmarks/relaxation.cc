@@ -25,6 +25,10 @@
 //   check_25, check_10 the default's criterion (the change over a whole window of 100 steps)
 //                      tested every 25 or 10 steps instead of once per window
 //                      (dem::RelaxCriterion::check_interval); the same with mass scaling
+//   mass_scaling_w50_dt2, _w25_dt2, _w50_dt3
+//                      mass scaling with the time step 2 or 3 times longer ('update time step
+//                      factor' 0.2 or 0.3 of biaxial_512, 'maximum strain per step' scaled with
+//                      it), relaxation windows of 50 or 25 steps
 //   default_dt_1e-9    the default with the time step 1e-9 longer: the spread that any change
 //                      of round-off brings to this chaotic system (the floor of the comparison)
 // Reported per method: DEM steps over the path (relative to the default), and the deviator
@@ -37,6 +41,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/output_argument.h"
 #include "dem/homogenization.h"
 #include "dem/io.h"
 #include "dem/program.h"
@@ -78,7 +83,7 @@ struct Method
   int         window    = 100;
   bool        fire      = false;
   bool        mass      = false;
-  double      dt_factor = 1.0; ///< time step multiplier (round-off probe)
+  double      dt_factor = 1.0; ///< time step multiplier (and round-off probe)
   int         check     = 0;   ///< RelaxCriterion::check_interval (0: once per window)
 };
 
@@ -173,11 +178,8 @@ Mat3 increment(double lateral)
 
 int main(int argc, char **argv)
 {
-  if (argc != 2)
-    {
-      std::fprintf(stderr, "usage: %s OUT.json\n", argv[0]);
-      return 2;
-    }
+  if (argc != 2 || !bench::output_argument_ok(argv[0], argv[1], "OUT.json"))
+    return 2;
   const PeriodicCell start = prepared();
   std::printf("# prepared: 400 grains, p = %.0f Pa\n", mean_pressure(start.stress()));
   const std::vector<Method> methods = {{"default"},
@@ -190,6 +192,9 @@ int main(int argc, char **argv)
                                        {"check_10", 0.2, 100, false, false, 1.0, 10},
                                        {"mass_scaling_check_25", 0.2, 100, false, true, 1.0, 25},
                                        {"mass_scaling_w50_check_10", 0.2, 50, false, true, 1.0, 10},
+                                       {"mass_scaling_w50_dt2", 0.2, 50, false, true, 2.0},
+                                       {"mass_scaling_w25_dt2", 0.2, 25, false, true, 2.0},
+                                       {"mass_scaling_w50_dt3", 0.2, 50, false, true, 3.0},
                                        {"default_dt_1e-9", 0.2, 100, false, false, 1.0 + 1e-9}};
   // The default fixes the path: after each increment the next lateral strain is corrected by
   // the lateral stress error over a servo modulus of 5e7 Pa (first guess: a third of the axial

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "benchmarks/output_argument.h"
 #include "dem/io.h"
 #include "dem/program.h"
 
@@ -18,11 +19,8 @@ using namespace meniscus::dem;
 
 int main(int argc, char **argv)
 {
-  if (argc != 2)
-    {
-      std::fprintf(stderr, "usage: %s OUT.json\n", argv[0]);
-      return 2;
-    }
+  if (argc != 2 || !bench::output_argument_ok(argv[0], argv[1], "OUT.json"))
+    return 2;
   constexpr double gamma_t = 0.5;
   std::vector<io::Json> rows;
   std::printf("%7s %6s %12s %22s %22s\n", "grains", "S", "dt factor", "contacts at the cap", "unbalanced force ratio");

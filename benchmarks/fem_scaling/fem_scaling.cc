@@ -9,6 +9,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "benchmarks/output_argument.h"
 #include "fem/atomic_file.h"
 #include "fem/boundary_problems.h"
 #include "fem/materials.h"
@@ -64,6 +65,8 @@ int main(int argc, char **argv)
 {
   dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   const bool        root = dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0;
+  if (argc > 1 && !meniscus::bench::output_argument_ok(argv[0], argv[1], "[OUT.json]"))
+    return 2;
   const std::string file = argc > 1 ? argv[1] : "benchmarks/results/fem_scaling.json";
   MPI_Comm          alone;
   MPI_Comm_split(MPI_COMM_WORLD, root ? 0 : MPI_UNDEFINED, 0, &alone);

@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/output_argument.h"
 #include "benchmarks/parallel_for.h"
 #include "dem/control.h"
 #include "dem/io.h"
@@ -221,13 +222,11 @@ bool one_number(const char *option, const std::string &text, double lo, double h
 
 int main(int argc, char **argv)
 {
-  if (argc < 2)
-    {
-      std::cerr << "usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water|fixed-share]"
-                   " [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]"
-                   " [--wetting contacts|rupture-distance]\n";
-      return 2;
-    }
+  const char *usage = "OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water|fixed-share]"
+                      " [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]"
+                      " [--wetting contacts|rupture-distance]";
+  if (!bench::output_argument_ok("bench_seed_table1", argc > 1 ? argv[1] : nullptr, usage))
+    return 2;
   const std::string out = argv[1];
   bool quick = false, periodic = true;
   WaterRule water_rule = WaterRule::redistribute;

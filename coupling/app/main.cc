@@ -26,6 +26,7 @@ void print_help(const std::vector<app::Command> &commands)
                "Usage:\n"
                "  meniscus <command> FILE.prm|FILE.json   run a command on a parameter file\n"
                "  meniscus <command> --print-parameters   every entry: default, allowed values, units, meaning\n"
+               "  meniscus <command> FILE.prm --check     read the file and check every entry, run nothing\n"
                "  meniscus bvp FILE.prm --restart         continue from the latest complete checkpoint\n"
                "  meniscus --help | --version\n\nCommands:\n";
   for (const auto &c : commands)
@@ -76,12 +77,14 @@ int main(int argc, char **argv)
   ctx.argc = argc;
   ctx.argv = argv;
   std::string file;
-  bool print = false;
+  bool print = false, check = false;
   for (int k = 2; k < argc; ++k)
     {
       const std::string a = argv[k];
       if (a == "--print-parameters")
         print = true;
+      else if (a == "--check")
+        check = true;
       else if (a == "--restart")
         ctx.restart = true;
       else if (!a.empty() && a[0] == '-')
@@ -115,6 +118,14 @@ int main(int argc, char **argv)
       cmd->declare(prm);
       prm.parse_input(file);
       ctx.parameter_file = file;
+      // Entry names, their allowed values and the file's syntax, as the run would read them;
+      // what a command checks only when it runs (e.g. a function of x) is not covered.
+      if (check)
+        {
+          if (root)
+            std::cout << "meniscus " << cmd->name << ": parameter file '" << file << "' reads without error\n";
+          return exit_ok;
+        }
     }
   catch (const dem::InputError &e)
     {

@@ -8,6 +8,10 @@ set_tests_properties(cli_faults PROPERTIES LABELS "regression")
 add_test(NAME rve_examples COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rve_examples.sh $<TARGET_FILE:meniscus>
                                    ${PROJECT_SOURCE_DIR}/examples)
 set_tests_properties(rve_examples PROPERTIES LABELS "regression")
+# Every shipped parameter file reads without error ('--check'), and a misspelt entry does not.
+add_test(NAME examples_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/examples_check.sh $<TARGET_FILE:meniscus>
+                                     ${PROJECT_SOURCE_DIR})
+set_tests_properties(examples_check PROPERTIES LABELS "regression")
 # summary.json's eq. 5 measures against an independent evaluation from the run's history.
 add_test(NAME rve_micromechanics COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rve_micromechanics.sh $<TARGET_FILE:meniscus>)
 set_tests_properties(rve_micromechanics PROPERTIES LABELS "regression")

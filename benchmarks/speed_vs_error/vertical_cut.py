@@ -26,7 +26,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from footing import REFERENCE  # noqa: E402
+from footing import CASES as FOOTING_CASES  # noqa: E402
 from multiscale import command_line, run_cases, run_meniscus  # noqa: E402
 from report import curve_errors, pareto, publish, resolved_pareto, write_atomic  # noqa: E402
 
@@ -36,16 +36,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 MINIMUM_STEP = 0.0125  # the examples' 'minimum step': the resolution of s_c
-# name -> (knob, value, overrides of the example's settings)
-CASES = {
-    "reference": ("reference", "", REFERENCE),
-    "default": ("default", "", {}),
-    "inertial_number_1e-2": ("inertial number", "1e-2", {("DEM cells", "inertial number"): "1e-2"}),
-    "relax_stress_tolerance_1e-2": ("relax stress tolerance", "1e-2", {("DEM cells", "relax stress tolerance"): "1e-2"}),
-    # the updates' time step (the packings are prepared at the Numerics factor 0.1 in every run)
-    "update_time_step_factor_0.3": ("update time step factor", "0.3", {("DEM cells", "update time step factor"): "0.3"}),
-    "noise_floor": ("noise floor", "seed 11", {("DEM cells/Packing", "seed"): "11"}),
-}
+# the footing study's rows that this study runs (its most expensive one, the reference, takes
+# 43 min here): the reference, the default, one coarser notch of each knob and the noise floor
+CASES = {name: FOOTING_CASES[name] for name in ("reference", "default", "inertial_number_1e-2",
+                                                "relax_stress_tolerance_1e-2", "update_time_step_factor_0.3",
+                                                "noise_floor")}
 
 
 def one(meniscus, work, name, overrides, base):

@@ -26,7 +26,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import command_line, run_cases  # noqa: E402
-from report import curve_errors, pareto, publish, resolved_pareto, write_atomic  # noqa: E402
+from report import curve_errors, pareto, pareto_panel, publish, resolved_pareto, write_atomic  # noqa: E402
 from skipping import one  # noqa: E402
 
 import matplotlib  # noqa: E402
@@ -102,20 +102,10 @@ def report(data, outdir):
     front = set(sweep[i]["name"] for i in pareto(pts))
     resolved = set(sweep[i]["name"] for i in resolved_pareto(pts, floor))
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.5, 4.4))
-    for r in rows:
-        if r["name"] in ("reference", "noise_floor"):
-            continue
-        style = dict(marker="*", s=140, color="r", zorder=3) if r["name"] == "default" else dict(marker="o", s=30)
-        ax.scatter([r["wall_s"]], [max(r["error"], 1e-4)], label=r["name"], **style)
-    fr = sorted((r for r in sweep if r["name"] in front), key=lambda r: r["wall_s"])
-    ax.plot([r["wall_s"] for r in fr], [max(r["error"], 1e-4) for r in fr], "-", color="0.5", lw=0.8)
-    ax.axhline(floor, color="0.6", ls=":", label="noise floor")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("wall time of one run [s] (one rank)")
-    ax.set_ylabel("relative L2 error of the footing pressure [-]")
-    ax.set_title("%s DEM footing: each knob from the default" % ("wet" if data.get("wet") else "dry"))
-    ax.legend(fontsize=6)
+    pareto_panel(ax, [r for r in rows if r["name"] not in ("reference", "noise_floor")],
+                 [r for r in sweep if r["name"] in front], floor, "noise floor",
+                 "relative L2 error of the footing pressure [-]",
+                 "%s DEM footing: each knob from the default" % ("wet" if data.get("wet") else "dry"), 1e-4)
     for r in rows:
         if r["name"] in ("reference", "default") or r["name"] in front:
             c = loaded(r["curve"])

@@ -86,6 +86,23 @@ def resolved_pareto(points, floor):
                   key=lambda i: points[i][0])
 
 
+def pareto_panel(ax, drawn, front_rows, floor, floor_label, ylabel, title, tiny):
+    """One study's speed-against-error chart on ax: every drawn row (the default as a red star),
+    the front through front_rows, the noise floor; errors below `tiny` are drawn at it (log axes)."""
+    for r in drawn:
+        style = dict(marker="*", s=140, color="r", zorder=3) if r["name"] == "default" else dict(marker="o", s=30)
+        ax.scatter([r["wall_s"]], [max(r["error"], tiny)], label=r["name"], **style)
+    fr = sorted(front_rows, key=lambda r: r["wall_s"])
+    ax.plot([r["wall_s"] for r in fr], [max(r["error"], tiny) for r in fr], "-", color="0.5", lw=0.8)
+    ax.axhline(floor, color="0.6", ls=":", label=floor_label)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time of one run [s] (one rank)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=6)
+
+
 def plot_curves(rows, prob, outdir, d_gamma=0.0025):
     """tau(gamma) of the reference, of its refinements and of the default: the curves the errors
     are measured on."""

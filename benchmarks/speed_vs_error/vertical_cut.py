@@ -28,7 +28,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from footing import CASES as FOOTING_CASES  # noqa: E402
 from multiscale import command_line, run_cases, run_meniscus  # noqa: E402
-from report import curve_errors, pareto, publish, resolved_pareto, write_atomic  # noqa: E402
+from report import curve_errors, pareto, pareto_panel, publish, resolved_pareto, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -99,18 +99,9 @@ def report(data, outdir):
     front = set(sweep[i]["name"] for i in pareto(pts))
     resolved = set(sweep[i]["name"] for i in resolved_pareto(pts, floor))
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.5, 4.4))
-    for r in sweep:
-        style = dict(marker="*", s=140, color="r", zorder=3) if r["name"] == "default" else dict(marker="o", s=30)
-        ax.scatter([r["wall_s"]], [max(r["error"], tiny)], label=r["name"], **style)
-    fr = sorted((r for r in sweep if r["name"] in front), key=lambda r: r["wall_s"])
-    ax.plot([r["wall_s"] for r in fr], [max(r["error"], tiny) for r in fr], "-", color="0.5", lw=0.8)
-    ax.axhline(floor, color="0.6", ls=":", label="noise floor or resolution")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("wall time of one run [s] (one rank)")
-    ax.set_ylabel("relative error of the collapse load s_c [-]")
-    ax.set_title("%s DEM vertical cut: each knob from the default" % data["variant"])
-    ax.legend(fontsize=6)
+    pareto_panel(ax, sweep, [r for r in sweep if r["name"] in front], floor, "noise floor or resolution",
+                 "relative error of the collapse load s_c [-]",
+                 "%s DEM vertical cut: each knob from the default" % data["variant"], tiny)
     for r in rows:
         if r["name"] in ("reference", "default", "noise_floor") or r["name"] in front:
             bx.plot([s for s, _ in r["curve"]], [1e3 * u for _, u in r["curve"]],

@@ -8,10 +8,12 @@
 #   speed_vs_error   every fidelity knob of the cell test against its error, Pareto charts, report
 #   speed_vs_error_multiscale   the knobs of the coupled wet biaxial (main job) against a reference;
 #                               --refinement: the reference against each knob one notch finer
+#                               --dry: the same sweep on the dry biaxial, against its own truth
 #   speed_vs_error_skipping     step skipping on a DEM footing: thresholds against wall time
 #   speed_vs_error_rve_paths    the time step on the RVE examples' own paths (triaxial, cyclic, ...)
 #   speed_vs_error_footing      the DEM fidelity knobs of the DEM footing against a refined reference
 #   speed_vs_error_vertical_cut the same knobs on the wet DEM vertical cut's collapse load; --dry: the dry cut
+#   speed_vs_error_unload_reload the same knobs on the load-unload-reload DEM footing
 #   biaxial_512      the multiscale comparison case (512 DEM cells, 100 load steps) on 2 ranks
 #   biaxial_512_mass_scaling   the same case with mass scaling and relaxation windows of 50 (faster)
 #   biaxial_512_surrogate      that, with the cohesive-frictional surrogate (surrogate yield ratio 0.7)
@@ -62,5 +64,7 @@ case "$name" in
     /usr/bin/python3 benchmarks/speed_vs_error/footing.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
   speed_vs_error_vertical_cut)
     /usr/bin/python3 benchmarks/speed_vs_error/vertical_cut.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
+  speed_vs_error_unload_reload)
+    /usr/bin/python3 benchmarks/speed_vs_error/unload_reload.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
   *) echo "unknown benchmark '$name'"; sed -n '2,/^# Results/p' "$0"; exit 2 ;;
 esac

@@ -18,7 +18,11 @@ The naive scheme of issue 7: every Gauss point runs its cell in every Newton ite
 reuse of unchanged increments, no tangent answers) and every update relaxes for a fixed number
 of DEM steps (tolerances 0, so 'maximum relax steps' always run).
 
-Usage: multiscale.py MENISCUS OUTDIR [--jobs N] [--work DIR] [--refinement | --only K1,K2]   (two
+--dry: the same sweep around the default of the dry biaxial (examples/bvp/biaxial_dry.prm, the
+main job's other half: the same cells without water), the knobs of DRY_KNOBS, against a truth of
+its own (TRUTH on the dry file); written to speed_vs_error_multiscale_dry.*.
+
+Usage: multiscale.py MENISCUS OUTDIR [--jobs N] [--work DIR] [--refinement | --only K1,K2 | --dry]   (two
 runs at a time by default; wall_s is each run's own wall time from its summary.json; --work re-uses
 the runs DIR holds; --only: the truth, the default and the rows of those KNOBS, written to
 speed_vs_error_multiscale_only.*). Writes OUTDIR/speed_vs_error_multiscale.json (each setting with wall_s and error),
@@ -35,7 +39,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from report import pareto, publish, write_atomic  # noqa: E402
+from report import pareto, publish, resolved_pareto, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -43,6 +47,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 BASE = "examples/bvp/biaxial_wet.prm"
+DRY_BASE = "examples/bvp/biaxial_dry.prm"
 # The truth: the DEM knobs of the default until 92a4325 (UNTIL_92A4325) refined once more, the
 # inertial number halved and the relaxation tolerance divided by three, with the scaled-network tangent
 # and Newton to the example's tolerance. The default since then has the truth's DEM settings and
@@ -108,6 +113,9 @@ KNOBS = {
     # the same criterion (the change over a whole window) tested more often than once per window
     "relax_check_interval": [(v, {("DEM cells", "relax check interval"): v}) for v in ("25",)],
     "particles_per_cell": [(v, {("DEM cells/Packing", "number of grains"): v}) for v in ("100", "400")],
+    # the default on another packing library (seed 11 instead of 1): the spread of the sampling
+    # of 8 cells, the floor under any error a numerical knob can be resolved at
+    "noise_floor": [("seed_11", {("DEM cells/Packing", "seed"): "11"})],
     # k_n [N/m]; stiffness number kappa = k_n / (p <D>) = 2020 at the default's 1000 N/m (the
     # packings are prepared with it, so, as for the cell size, they differ from the default's)
     "stiffness_number": [(v, {("DEM cells/Material", "normal stiffness"): v}) for v in ("300", "3000")],
@@ -149,6 +157,18 @@ KNOBS = {
                    ("DEM cells", "relax unbalanced force tolerance"): "0",
                    ("DEM cells", "maximum relax steps"): v}) for v in ("1000", "3000")],
 }
+
+
+# The knobs of the dry study (--dry): the numerical knobs of the wet sweep around the default and
+# the noise floor. The wet study's runs from former defaults, its combinations and its naive scheme
+# are not repeated; nor is the sweep around the truth, whose DEM settings are the default's.
+DRY_KNOBS = ["inertial_number", "relax_stress_tolerance", "time_step_factor", "newton_tolerance", "load_step",
+             "tangent", "stagnation_tolerance", "extrapolate", "tangent_answer_tolerance",
+             "reuse_unchanged_increment", "skip_strain_tolerance", "mass_scaling", "relax_window",
+             "relax_check_interval", "noise_floor"]
+
+# Knobs that change the packings (another sample, not a numerical error): shown, kept off the fronts.
+SAMPLING_KNOBS = ("particles_per_cell", "stiffness_number", "noise_floor")
 
 
 # The issue's sweep: each knob changed alone with the others at the reference (TRUTH). The
@@ -270,8 +290,8 @@ def run_meniscus(meniscus, work, name, overrides, base=BASE, command="bvp", quie
     return json.load(open(summary_file)), list(csv.DictReader(open(os.path.join(out, "history.csv"))))
 
 
-def run(meniscus, work, name, overrides):
-    summary, rows = run_meniscus(meniscus, work, name, overrides)
+def run(meniscus, work, name, overrides, base=BASE):
+    summary, rows = run_meniscus(meniscus, work, name, overrides, base)
     curve = [(float(r["axial_strain [-]"]), float(r["deviator_stress [Pa]"])) for r in rows]
     results = summary["results"]
     return {"name": name, "wall_s": summary["wall_time_s"], "curve": curve, "completed": bool(results["completed"]),
@@ -388,11 +408,17 @@ def main():
     meniscus, outdir, jobs, work = command_line("multiscale")
     if "--refinement" in sys.argv:
         return refinement(meniscus, outdir, jobs, work)
+    dry = "--dry" in sys.argv
+    if dry and "--only" in sys.argv:
+        sys.exit("--dry and --only: choose one (--dry runs the knobs of DRY_KNOBS)")
     cases = [("truth", "truth", "", TRUTH), ("default", "default", "", {})]
     for knob, values in KNOBS.items():
+        if dry and knob not in DRY_KNOBS:
+            continue
         for value, overrides in values:
             cases.append((f"{knob}_{value}", knob, value, overrides))
-    cases += around_truth_cases()
+    if not dry:
+        cases += around_truth_cases()
     # --only K1,K2: the truth, the default and those knobs' rows alone, in one campaign of their
     # own (speed_vs_error_multiscale_only.*), so that their errors and times compare with each
     # other and not with runs of another build or hour
@@ -402,9 +428,11 @@ def main():
         if unknown:
             sys.exit(f"--only: unknown knob(s) {', '.join(unknown)}; allowed: {', '.join(KNOBS)}")
         cases = [c for c in cases if c[1] in ("truth", "default") or c[1].removeprefix("ref:") in only]
-    prefix = "speed_vs_error_multiscale" + ("_only" if only else "")
+    prefix = "speed_vs_error_multiscale" + ("_only" if only else "") + ("_dry" if dry else "")
+    # the dry runs carry their own names, so that one --work directory can hold both studies
+    base, tag = (DRY_BASE, "dry_") if dry else (BASE, "")
     t0 = time.time()
-    done = run_cases(jobs, run, *[(name, meniscus, work, name, ov) for name, _, _, ov in cases])
+    done = run_cases(jobs, run, *[(name, meniscus, work, tag + name, ov, base) for name, _, _, ov in cases])
     ref = done["truth"]["curve"]
     peak_ref = max(q for _, q in ref)
     results = []
@@ -417,10 +445,12 @@ def main():
                         "completed": r["completed"], "final_axial_strain": r["curve"][-1][0],
                         "steps": r["steps"], "cutbacks": r["cutbacks"], "newton_iterations": r["newton_iterations"]})
     by = {r["name"]: r for r in results}
-    fastest_ok = min((r for r in results if r["knob"] not in ("truth", "particles_per_cell", "stiffness_number", "naive")
+    fastest_ok = min((r for r in results if r["knob"] not in ("truth", "naive", *SAMPLING_KNOBS)
                       and r["completed"] and r["peak_error"] <= 0.02), key=lambda r: r["wall_s"], default=None)
     naive = by.get("naive_3000")
-    data = {"problem": "wet biaxial, examples/bvp/biaxial_wet.prm (8 DEM cells of 200 grains, w = 1 %, 300 Pa)",
+    problem = ("dry biaxial, examples/bvp/biaxial_dry.prm (8 DEM cells of 200 grains, w = 0, 300 Pa)" if dry else
+               "wet biaxial, examples/bvp/biaxial_wet.prm (8 DEM cells of 200 grains, w = 1 %, 300 Pa)")
+    data = {"problem": problem, "label": "dry" if dry else "wet",
             "error_definition": "relative error of the peak deviator against the truth run (error); relative L2 "
                                 "of q(axial strain) over the common range, sampled every 1e-3, over the truth's peak (l2_error); "
                                 "the deviator's error at the end of the common range, over the truth's peak (final_error: the "
@@ -468,10 +498,9 @@ def same_answer(r):
 
 def fronts(rows):
     """Pareto fronts (peak error, L2 error) over the numerical knobs of complete runs (the
-    particles-per-cell and stiffness knobs change the packings, so they are shown but kept off
-    the front). Runs of one computation (same_answer) stand at the fastest of their wall times,
+    SAMPLING_KNOBS change the packings, so they are shown but kept off the front). Runs of one computation (same_answer) stand at the fastest of their wall times,
     so that timing noise between them decides nothing."""
-    numeric = [r for r in rows if r["knob"] not in ("particles_per_cell", "stiffness_number") and r["completed"]]
+    numeric = [r for r in rows if r["knob"] not in SAMPLING_KNOBS and r["completed"]]
     fastest = {}
     for r in numeric:
         fastest[same_answer(r)] = min(fastest.get(same_answer(r), r["wall_s"]), r["wall_s"])
@@ -496,15 +525,16 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
     # around the default (what a user changes from the example) and around the reference
     rows = [r for r in data["results"] if r["knob"] != "truth" and not r["knob"].startswith("ref:")]
     ref_rows = [r for r in data["results"] if r["knob"] == "truth" or r["knob"].startswith("ref:")]
+    label = data.get("label", "wet")  # the JSONs written before --dry are all of the wet biaxial
     numeric, front, front_l2 = fronts(rows)
-    chart(rows, numeric, front, "wet biaxial (8 DEM cells): each knob from the default",
+    chart(rows, numeric, front, label + " biaxial (8 DEM cells): each knob from the default",
           os.path.join(outdir, prefix + ".png"))
     ref_numeric, ref_front, ref_front_l2 = fronts(ref_rows)
     if len(ref_rows) > 1:
-        chart(ref_rows, ref_numeric, ref_front, "wet biaxial (8 DEM cells): each knob from the reference",
+        chart(ref_rows, ref_numeric, ref_front, label + " biaxial (8 DEM cells): each knob from the reference",
               os.path.join(outdir, prefix + "_reference.png"))
     by = {r["name"]: r for r in data["results"]}
-    md = ["# Speed against error: the multiscale wet biaxial" + (", knobs %s alone" % ", ".join(data["only"])
+    md = ["# Speed against error: the multiscale %s biaxial" % label + (", knobs %s alone" % ", ".join(data["only"])
                                                                  if data.get("only") else ""), "", data["problem"] + ".", "",
           *(["A campaign of its own (`--only %s`): the truth, the default and these knobs, run together; the "
              "full study is [speed_vs_error_multiscale.md](speed_vs_error_multiscale.md)." % ",".join(data["only"]), ""]
@@ -523,6 +553,19 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
           f"L2 {100 * by['default']['l2_error']:.2f} %), {by['default']['wall_s']:.0f} s, "
           f"{'on' if 'default' in front else 'not on'} the Pareto front of the peak error, "
           f"{'on' if 'default' in front_l2 else 'not on'} that of the L2 error.", ""]
+    floor = by.get("noise_floor_seed_11")
+    if floor:
+        # the fronts again, differences below the floor's error ranking nothing
+        pts = [(r["wall_s"], max(r["peak_error"], 1e-4)) for r in numeric]
+        pts_l2 = [(r["wall_s"], max(r["l2_error"], 1e-4)) for r in numeric]
+        resolved = {numeric[i]["name"] for i in resolved_pareto(pts, floor["peak_error"])}
+        resolved_l2 = {numeric[i]["name"] for i in resolved_pareto(pts_l2, floor["l2_error"])}
+        md += [f"Noise floor (the default on packing seed 11 instead of 1, another sample of 8 cells): peak "
+               f"{floor['peak_deviator_Pa']:.1f} Pa, {100 * floor['peak_error']:.2f} % from the truth (L2 "
+               f"{100 * floor['l2_error']:.2f} %): a knob whose error is below this is not resolved by this "
+               f"problem. On the fronts that ignore differences below the floor, the default is "
+               f"{'on' if 'default' in resolved else 'not on'} that of the peak error and "
+               f"{'on' if 'default' in resolved_l2 else 'not on'} that of the L2 error.", ""]
     n = by.get("naive_3000", {})
     md += [] if not n else [f"Naive scheme (every point runs DEM in every Newton iteration, a fixed 3000 relaxation steps, the "
            f"DEM fidelity of the default until 92a4325 otherwise, coarser than today's): {n['wall_s']:.0f} s, peak error {100 * n['peak_error']:.1f} %"
@@ -542,7 +585,7 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
                "the error of one knob without the default's other approximations.", "",
                "![pareto](%s_reference.png)" % prefix, ""]
         md += table(ref_rows, ref_front, ref_front_l2)
-    if os.path.exists(os.path.join(outdir, "speed_vs_error_multiscale_refinement.md")):
+    if label == "wet" and os.path.exists(os.path.join(outdir, "speed_vs_error_multiscale_refinement.md")):
         md += ["", "The truth against each knob one notch finer (its own error, `--refinement`): "
                "[speed_vs_error_multiscale_refinement.md](speed_vs_error_multiscale_refinement.md)."]
     write_atomic(os.path.join(outdir, prefix + ".md"), "\n".join(md) + "\n")

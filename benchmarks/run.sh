@@ -13,7 +13,8 @@
 #   speed_vs_error_rve_paths    the time step on the RVE examples' own paths (triaxial, cyclic, ...)
 #   speed_vs_error_footing      the DEM fidelity knobs of the DEM footing against a refined reference
 #   speed_vs_error_vertical_cut the same knobs on the wet DEM vertical cut's collapse load; --dry: the dry cut
-#   speed_vs_error_unload_reload the same knobs on the load-unload-reload DEM footing
+#   speed_vs_error_paths STUDY  the same knobs on a non-monotonic path: unload_reload (the DEM footing
+#                               unloaded and reloaded) or drying_wetting (the wet biaxial dried, rewetted)
 #   biaxial_512      the multiscale comparison case (512 DEM cells, 100 load steps) on 2 ranks
 #   biaxial_512_mass_scaling   the same case with mass scaling and relaxation windows of 50 (faster)
 #   biaxial_512_surrogate      that, with the cohesive-frictional surrogate (surrogate yield ratio 0.7)
@@ -64,7 +65,7 @@ case "$name" in
     /usr/bin/python3 benchmarks/speed_vs_error/footing.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
   speed_vs_error_vertical_cut)
     /usr/bin/python3 benchmarks/speed_vs_error/vertical_cut.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
-  speed_vs_error_unload_reload)
-    /usr/bin/python3 benchmarks/speed_vs_error/unload_reload.py "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "$@" ;;
+  speed_vs_error_paths)
+    /usr/bin/python3 benchmarks/speed_vs_error/paths.py "${1:-}" "${BUILD_DIR:-build}/bin/meniscus" benchmarks/results "${@:2}" ;;
   *) echo "unknown benchmark '$name'"; sed -n '2,/^# Results/p' "$0"; exit 2 ;;
 esac

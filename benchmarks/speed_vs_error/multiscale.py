@@ -442,6 +442,7 @@ def main():
         results.append({"name": name, "knob": knob, "value": value, "wall_s": r["wall_s"], "error": peak,
                         "peak_error": peak, "l2_error": l2, "final_error": final,
                         "peak_deviator_Pa": max(q for _, q in r["curve"]),
+                        "peak_axial_strain": max(r["curve"], key=lambda p: p[1])[0],
                         "completed": r["completed"], "final_axial_strain": r["curve"][-1][0],
                         "steps": r["steps"], "cutbacks": r["cutbacks"], "newton_iterations": r["newton_iterations"]})
     by = {r["name"]: r for r in results}
@@ -545,7 +546,9 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
           "used until 92a4325, previous_default_until_92a4325; its updates at the preparation's time step 0.1, "
           "the default's at 0.2 since 2026-12-21) with the scaled-network tangent instead of the "
           "secant one: the default's error is what its tangent changes in the converged path, and the truth's own "
-          "DEM error is what the sweep around it (second table) shows (benchmarks/speed_vs_error/multiscale.py). "
+          + ("DEM error is what the sweep around it (second table) shows" if label == "wet" else
+             "DEM error is that of the wet truth, whose DEM settings it shares (the sweep around it and its "
+             "refinement are run on the wet biaxial)") + " (benchmarks/speed_vs_error/multiscale.py). "
           "Runs whose answers agree in every figure (a switch that never acted) are one computation and stand on "
           "the fronts at the fastest of their wall times.",
           "", f"Truth: peak deviator {data['truth_peak_deviator_Pa']:.1f} Pa, {by['truth']['wall_s']:.0f} s. "
@@ -553,6 +556,13 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
           f"L2 {100 * by['default']['l2_error']:.2f} %), {by['default']['wall_s']:.0f} s, "
           f"{'on' if 'default' in front else 'not on'} the Pareto front of the peak error, "
           f"{'on' if 'default' in front_l2 else 'not on'} that of the L2 error.", ""]
+    t = by["truth"]
+    if not t["completed"]:
+        md += [f"The truth stopped at an axial strain of {t['final_axial_strain']:g} (Newton could not meet its "
+               f"tolerance and the step fell below the minimum): the L2 and end errors cover [0, "
+               f"{t['final_axial_strain']:g}]"
+               + (f"; its peak, at {t['peak_axial_strain']:g}, is inside that range." if "peak_axial_strain" in t
+                  else "."), ""]
     floor = by.get("noise_floor_seed_11")
     if floor:
         # the fronts again, differences below the floor's error ranking nothing

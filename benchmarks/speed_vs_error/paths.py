@@ -43,14 +43,15 @@ def knob(name, value, entry, section="DEM cells", **more):
     return (name, value, {(section, entry): value, **{(section, k.replace("_", " ")): v for k, v in more.items()}})
 
 
-# The drying-wetting example runs the DEM knobs of the biaxial before its settings were refined
-# (inertial number 5e-3, relaxation to the default 1e-2 with at most 500 steps, updates at the
-# preparation's time step): one notch each way of each, and the Newton tolerance.
+# The drying-wetting example's DEM knobs (inertial number 2.5e-3 since 2026-12-21, 5e-3 before:
+# the first campaign of this study found its error resolved above the noise floor; relaxation to
+# the default 1e-2 with at most 500 steps, updates at the preparation's time step): one notch
+# each way of each, and the Newton tolerance.
 DRYING_WETTING_CASES = {
     "reference": ("reference", "", REFERENCE),
     "default": ("default", "", {}),
-    "inertial_number_1e-2": knob("inertial number", "1e-2", "inertial number"),
-    "inertial_number_2.5e-3": knob("inertial number", "2.5e-3", "inertial number"),
+    "inertial_number_5e-3": knob("inertial number", "5e-3", "inertial number"),
+    "inertial_number_1.25e-3": knob("inertial number", "1.25e-3", "inertial number"),
     "relax_stress_tolerance_3e-2": knob("relax stress tolerance", "3e-2", "relax stress tolerance"),
     "relax_stress_tolerance_3e-3": knob("relax stress tolerance", "3e-3", "relax stress tolerance",
                                         maximum_relax_steps="3000"),
@@ -82,7 +83,7 @@ STUDIES = {
         "problem": "plane-strain biaxial on wet DEM cells compressed to 1 %, dried out and wetted back to w = 1 % "
                    "at held loads, compressed on to 2 %, examples/bvp/biaxial_drying_wetting.prm (8 cells of 200 "
                    "grains, 300 Pa)",
-        "default_text": "inertial number 5e-3, relaxation 1e-2 with at most 500 steps",
+        "default_text": "inertial number 2.5e-3, relaxation 1e-2 with at most 500 steps",
         "cases": DRYING_WETTING_CASES,
         "response": ("deviator_stress [Pa]", "deviator q = sigma_1 - sigma_3 [Pa] (compression positive)", "deviator"),
         "abscissa": ("program_time [-]", 1.0, "program time t [-] (compress, dry, wet, compress)"),

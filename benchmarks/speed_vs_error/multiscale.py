@@ -407,6 +407,8 @@ def refinement_report(data, outdir):
 def main():
     meniscus, outdir, jobs, work = command_line("multiscale")
     if "--refinement" in sys.argv:
+        if "--dry" in sys.argv:
+            sys.exit("--refinement is of the wet truth only: drop --dry")
         return refinement(meniscus, outdir, jobs, work)
     dry = "--dry" in sys.argv
     if dry and "--only" in sys.argv:

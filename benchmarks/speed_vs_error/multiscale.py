@@ -462,6 +462,11 @@ def main():
             "sum_of_run_wall_s": sum(r["wall_s"] for r in results),
             "speedup_at_2pct_over_naive": (naive["wall_s"] / fastest_ok["wall_s"]) if fastest_ok and naive else None,
             "fastest_within_2pct": fastest_ok["name"] if fastest_ok else None, "only": only, "results": results}
+    # what the report says of the default's updates is read from the default's own run (the
+    # campaigns stored before 2026-12-21 do not carry it: their default ran at the truth's 0.1)
+    default_prm = open(os.path.join(work, tag + "default.prm")).read()
+    data["default_update_time_step_factor"] = effective_parameters(meniscus, default_prm)[
+        ("DEM cells", "update time step factor")]
     publish(data, outdir, prefix, lambda d, o: report(d, o, prefix), t0)
 
 
@@ -529,6 +534,7 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
     rows = [r for r in data["results"] if r["knob"] != "truth" and not r["knob"].startswith("ref:")]
     ref_rows = [r for r in data["results"] if r["knob"] == "truth" or r["knob"].startswith("ref:")]
     label = data.get("label", "wet")  # the JSONs written before --dry are all of the wet biaxial
+    updates = data.get("default_update_time_step_factor")
     numeric, front, front_l2 = fronts(rows)
     chart(rows, numeric, front, label + " biaxial (8 DEM cells): each knob from the default",
           os.path.join(outdir, prefix + ".png"))
@@ -545,8 +551,9 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
           "Error: " + data["error_definition"] + ". wall_s: one run on one rank, two runs side by side on this "
           "shared 2-core machine (ratios within the campaign are what counts). Each knob is changed alone from "
           "the example's default. The truth has the default's DEM settings (a refinement of the DEM settings "
-          "used until 92a4325, previous_default_until_92a4325; its updates at the preparation's time step 0.1, "
-          "the default's at 0.2 since 2026-12-21) with the scaled-network tangent instead of the "
+          "used until 92a4325, previous_default_until_92a4325" + (
+              "; its updates at the preparation's time step 0.1, the default's at time-step factor %s" % updates
+              if updates not in (None, "0") else "") + ") with the scaled-network tangent instead of the "
           "secant one: the default's error is what its tangent changes in the converged path, and the truth's own "
           + ("DEM error is what the sweep around it (second table) shows" if label == "wet" else
              "DEM error is that of the wet truth, whose DEM settings it shares (the sweep around it and its "

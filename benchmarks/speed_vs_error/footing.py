@@ -26,7 +26,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import command_line, run_cases  # noqa: E402
-from report import curve_errors, pareto, pareto_panel, publish, resolved_pareto, write_atomic  # noqa: E402
+from report import curve_errors, curves_panel, fronts_with_floor, pareto_panel, publish, write_png, write_atomic  # noqa: E402
 from skipping import one  # noqa: E402
 
 import matplotlib  # noqa: E402
@@ -97,26 +97,19 @@ def report(data, outdir):
     stem = "speed_vs_error_footing" + ("_wet" if data.get("wet") else "")
     rows = data["results"]
     sweep = [r for r in rows if r["completed"] and r["name"] not in ("reference", "noise_floor")]
-    pts = [(r["wall_s"], max(r["error"], 1e-4)) for r in sweep]
     floor = next(r["error"] for r in rows if r["name"] == "noise_floor")
-    front = set(sweep[i]["name"] for i in pareto(pts))
-    resolved = set(sweep[i]["name"] for i in resolved_pareto(pts, floor))
+    front, resolved = fronts_with_floor(sweep, "error", floor, 1e-4)
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.5, 4.4))
     pareto_panel(ax, [r for r in rows if r["name"] not in ("reference", "noise_floor")],
                  [r for r in sweep if r["name"] in front], floor, "noise floor",
                  "relative L2 error of the footing pressure [-]",
                  "%s DEM footing: each knob from the default" % ("wet" if data.get("wet") else "dry"), 1e-4)
-    for r in rows:
-        if r["name"] in ("reference", "default") or r["name"] in front:
-            c = loaded(r["curve"])
-            bx.plot([1e3 * s for s, _ in c], [p for _, p in c], "k-" if r["name"] == "reference" else "--",
-                    lw=2 if r["name"] == "reference" else 1, label=r["name"])
+    curves_panel(bx, rows, {"reference", "default"} | front,
+                 lambda r: ([1e3 * s for s, _ in loaded(r["curve"])], [p for _, p in loaded(r["curve"])]))
     bx.set_xlabel("settlement [mm]")
     bx.set_ylabel("footing pressure [Pa] (compression positive)")
     bx.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(os.path.join(outdir, stem + ".png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, os.path.join(outdir, stem + ".png"))
     by = {r["name"]: r for r in rows}
     md = ["# Speed against error: the DEM fidelity of the DEM footing", "", data["problem"] + ". Reference: " +
           data["reference"] + ".", "",

@@ -39,7 +39,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from report import pareto, publish, resolved_pareto, write_atomic  # noqa: E402
+from report import fronts_with_floor, publish, write_png, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -384,9 +384,7 @@ def refinement_report(data, outdir):
     ax.set_ylabel("deviator q = sigma_1 - sigma_3 [Pa] (compression positive)")
     ax.set_title("wet biaxial (8 DEM cells): the truth and its refinements")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(os.path.join(outdir, "speed_vs_error_multiscale_refinement.png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, os.path.join(outdir, "speed_vs_error_multiscale_refinement.png"))
     md = ["# Refinement of the multiscale truth", "", data["problem"] + ".", "",
           "Error: " + data["error_definition"] + ". wall_s: one run on one rank, %d runs side by side "
           "(benchmarks/speed_vs_error/multiscale.py --refinement)." % jobs, "",
@@ -492,9 +490,7 @@ def chart(rows, numeric, front, title, path):
     ax.set_ylabel("relative error of the peak deviator [-]")
     ax.set_title(title)
     ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    write_png(fig, path)
 
 
 def same_answer(r):
@@ -504,18 +500,20 @@ def same_answer(r):
     return (r["peak_deviator_Pa"], r["l2_error"], r["final_error"], r["steps"], r["newton_iterations"])
 
 
-def fronts(rows):
+def fronts(rows, floor=None):
     """Pareto fronts (peak error, L2 error) over the numerical knobs of complete runs (the
-    SAMPLING_KNOBS change the packings, so they are shown but kept off the front). Runs of one computation (same_answer) stand at the fastest of their wall times,
-    so that timing noise between them decides nothing."""
+    SAMPLING_KNOBS change the packings, so they are shown but kept off the front), and with the
+    noise-floor row `floor` the same fronts ignoring differences below its errors (else None).
+    Runs of one computation (same_answer) stand at the fastest of their wall times, so that timing
+    noise between them decides nothing."""
     numeric = [r for r in rows if r["knob"] not in SAMPLING_KNOBS and r["completed"]]
     fastest = {}
     for r in numeric:
         fastest[same_answer(r)] = min(fastest.get(same_answer(r), r["wall_s"]), r["wall_s"])
     wall = [fastest[same_answer(r)] for r in numeric]
-    front = set(numeric[i]["name"] for i in pareto([(w, max(r["peak_error"], 1e-4)) for w, r in zip(wall, numeric)]))
-    front_l2 = set(numeric[i]["name"] for i in pareto([(w, max(r["l2_error"], 1e-4)) for w, r in zip(wall, numeric)]))
-    return numeric, front, front_l2
+    front, resolved = fronts_with_floor(numeric, "peak_error", floor and floor["peak_error"], 1e-4, wall)
+    front_l2, resolved_l2 = fronts_with_floor(numeric, "l2_error", floor and floor["l2_error"], 1e-4, wall)
+    return numeric, front, front_l2, resolved, resolved_l2
 
 
 def table(rows, front, front_l2):
@@ -535,14 +533,15 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
     ref_rows = [r for r in data["results"] if r["knob"] == "truth" or r["knob"].startswith("ref:")]
     label = data.get("label", "wet")  # the JSONs written before --dry are all of the wet biaxial
     updates = data.get("default_update_time_step_factor")
-    numeric, front, front_l2 = fronts(rows)
+    by = {r["name"]: r for r in data["results"]}
+    floor = by.get("noise_floor_seed_11")
+    numeric, front, front_l2, resolved, resolved_l2 = fronts(rows, floor)
     chart(rows, numeric, front, label + " biaxial (8 DEM cells): each knob from the default",
           os.path.join(outdir, prefix + ".png"))
-    ref_numeric, ref_front, ref_front_l2 = fronts(ref_rows)
+    ref_numeric, ref_front, ref_front_l2, _, _ = fronts(ref_rows)
     if len(ref_rows) > 1:
         chart(ref_rows, ref_numeric, ref_front, label + " biaxial (8 DEM cells): each knob from the reference",
               os.path.join(outdir, prefix + "_reference.png"))
-    by = {r["name"]: r for r in data["results"]}
     md = ["# Speed against error: the multiscale %s biaxial" % label + (", knobs %s alone" % ", ".join(data["only"])
                                                                  if data.get("only") else ""), "", data["problem"] + ".", "",
           *(["A campaign of its own (`--only %s`): the truth, the default and these knobs, run together; the "
@@ -572,13 +571,7 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
                f"{t['final_axial_strain']:g}]"
                + (f"; its peak, at {t['peak_axial_strain']:g}, is inside that range." if "peak_axial_strain" in t
                   else "."), ""]
-    floor = by.get("noise_floor_seed_11")
     if floor:
-        # the fronts again, differences below the floor's error ranking nothing
-        pts = [(r["wall_s"], max(r["peak_error"], 1e-4)) for r in numeric]
-        pts_l2 = [(r["wall_s"], max(r["l2_error"], 1e-4)) for r in numeric]
-        resolved = {numeric[i]["name"] for i in resolved_pareto(pts, floor["peak_error"])}
-        resolved_l2 = {numeric[i]["name"] for i in resolved_pareto(pts_l2, floor["l2_error"])}
         md += [f"Noise floor (the default on packing seed 11 instead of 1, another sample of 8 cells): peak "
                f"{floor['peak_deviator_Pa']:.1f} Pa, {100 * floor['peak_error']:.2f} % from the truth (L2 "
                f"{100 * floor['l2_error']:.2f} %): a knob whose error is below this is not resolved by this "

@@ -27,7 +27,8 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from footing import REFERENCE  # noqa: E402
 from multiscale import command_line, run_cases, run_meniscus  # noqa: E402
-from report import curve_errors, interpolate, pareto, pareto_panel, publish, resolved_pareto, write_atomic  # noqa: E402
+from report import (curve_errors, curves_panel, fronts_with_floor, interpolate, pareto_panel, publish,  # noqa: E402
+                    write_png, write_atomic)
 from vertical_cut import CASES as FOOTING_CASES  # noqa: E402  (reference, coarser notches, floor)
 
 import matplotlib  # noqa: E402
@@ -164,26 +165,19 @@ def report(data, outdir):
     rows = data["results"]
     by = {r["name"]: r for r in rows}
     sweep = [r for r in rows if r["completed"] and r["name"] not in ("reference", "noise_floor")]
-    pts = [(r["wall_s"], max(r["error"], 1e-4)) for r in sweep]
     floor = by["noise_floor"]["error"]
-    front = set(sweep[i]["name"] for i in pareto(pts))
-    resolved = set(sweep[i]["name"] for i in resolved_pareto(pts, floor))
+    front, resolved = fronts_with_floor(sweep, "error", floor, 1e-4)
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.5, 4.4))
     pareto_panel(ax, [r for r in rows if r["name"] not in ("reference", "noise_floor")],
                  [r for r in sweep if r["name"] in front], floor, "noise floor",
                  "relative L2 error of the %s [-]" % spec["response"][2],
                  "%s: each knob from the default" % spec["title"], 1e-4)
-    for r in rows:
-        if r["name"] in ("reference", "default", "noise_floor") or r["name"] in front:
-            bx.plot([x for _, x, _ in r["path"]], [y for _, _, y in r["path"]],
-                    "k-" if r["name"] == "reference" else "--", lw=2 if r["name"] == "reference" else 1,
-                    label=r["name"])
+    curves_panel(bx, rows, {"reference", "default", "noise_floor"} | front,
+                 lambda r: ([x for _, x, _ in r["path"]], [y for _, _, y in r["path"]]))
     bx.set_xlabel(spec["abscissa"][2])
     bx.set_ylabel(spec["response"][1])
     bx.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(os.path.join(outdir, stem + ".png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, os.path.join(outdir, stem + ".png"))
 
     def fmt(v):
         return "-" if v is None else "%.4f" % v

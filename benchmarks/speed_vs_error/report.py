@@ -86,6 +86,33 @@ def resolved_pareto(points, floor):
                   key=lambda i: points[i][0])
 
 
+def fronts_with_floor(rows, key, floor, tiny, wall=None):
+    """(strict front, front above the floor): the names of the rows on the Pareto front of wall
+    time against their `key` error (counted no lower than tiny), and of the rows no other beats by
+    more than `floor` (resolved_pareto; None without a floor). wall: the times to rank by, one per
+    row (by default each row's wall_s)."""
+    pts = [(w, max(r[key], tiny)) for w, r in zip(wall or [r["wall_s"] for r in rows], rows)]
+    front = {rows[i]["name"] for i in pareto(pts)}
+    return front, None if floor is None else {rows[i]["name"] for i in resolved_pareto(pts, floor)}
+
+
+def write_png(fig, path, dpi=120):
+    """The studies' charts: laid out, written as PNG, closed."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
+def curves_panel(ax, rows, shown, xy, label=lambda r: r["name"]):
+    """The curves of the rows named in `shown`, in row order: the reference solid, the others
+    dashed; xy(row) -> (xs, ys)."""
+    for r in rows:
+        if r["name"] in shown:
+            xs, ys = xy(r)
+            ref = r["name"] == "reference"
+            ax.plot(xs, ys, "k-" if ref else "--", lw=2 if ref else 1, label=label(r))
+
+
 def pareto_panel(ax, drawn, front_rows, floor, floor_label, ylabel, title, tiny):
     """One study's speed-against-error chart on ax: every drawn row (the default as a red star),
     the front through front_rows, the noise floor; errors below `tiny` are drawn at it (log axes)."""
@@ -128,9 +155,7 @@ def save_chart(fig, ax, xlabel, ylabel, prob, outdir, png):
     ax.set_ylabel(ylabel)
     ax.set_title("simple shear at 300 Pa, %s" % prob)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(os.path.join(outdir, png), dpi=120)
-    plt.close(fig)
+    write_png(fig, os.path.join(outdir, png))
     return png
 
 

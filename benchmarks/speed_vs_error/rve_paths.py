@@ -41,7 +41,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import command_line, parameters, run_meniscus, run_cases  # noqa: E402
-from report import curve_errors, mean_curve, pareto, publish, resolved_pareto, write_atomic  # noqa: E402
+from report import curve_errors, mean_curve, pareto, publish, resolved_pareto, write_png, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -222,9 +222,7 @@ def report(data, outdir):
                 "yes" if r.get("on_front") else ("-" if "on_front" not in r else "no"),
                 "yes" if r.get("on_resolved_front") else ("-" if "on_resolved_front" not in r else "no")))
         md.append("")
-    fig.tight_layout()
-    fig.savefig(os.path.join(outdir, "speed_vs_error_rve_paths.png"), dpi=110)
-    plt.close(fig)
+    write_png(fig, os.path.join(outdir, "speed_vs_error_rve_paths.png"), dpi=110)
     write_atomic(os.path.join(outdir, "speed_vs_error_rve_paths.md"), "\n".join(md) + "\n")
 
 

@@ -19,7 +19,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import command_line, run_meniscus, run_cases  # noqa: E402
-from report import pareto, publish, write_atomic  # noqa: E402
+from report import pareto, publish, write_png, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -124,8 +124,7 @@ def report(data, outdir):
     ax.set_xlabel("wall time of the run [s] (one rank)")
     ax.set_ylabel("relative L2 error of the footing pressure [-]")
     ax.set_title("footing on DEM cells: step skipping and surrogate, speed against error")
-    fig.tight_layout()
-    fig.savefig(os.path.join(outdir, "speed_vs_error_skipping.png"), dpi=120)
+    write_png(fig, os.path.join(outdir, "speed_vs_error_skipping.png"))
     off = next(r for r in rows if r["name"] == "off")
     md = ["# Speed against error: step skipping and the surrogate on a footing", "", data["problem"] + ".", "",
           f"Reference: {data['reference']} ({off['wall_s']:.0f} s, {off['cell_updates']} cell updates). "

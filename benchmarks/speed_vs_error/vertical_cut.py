@@ -28,7 +28,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from footing import CASES as FOOTING_CASES  # noqa: E402
 from multiscale import command_line, run_cases, run_meniscus  # noqa: E402
-from report import curve_errors, pareto, pareto_panel, publish, resolved_pareto, write_atomic  # noqa: E402
+from report import curve_errors, curves_panel, fronts_with_floor, pareto_panel, publish, write_png, write_atomic  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -94,26 +94,20 @@ def report(data, outdir):
     sweep = [r for r in rows if r["name"] not in ("reference", "noise_floor")]
     # an s_c equal to the reference's is an error of zero: drawn at a tenth of the resolution
     tiny = 0.1 * data["resolution"]
-    pts = [(r["wall_s"], max(r["error"], tiny)) for r in sweep]
     floor = max(by["noise_floor"]["error"], data["resolution"])
-    front = set(sweep[i]["name"] for i in pareto(pts))
-    resolved = set(sweep[i]["name"] for i in resolved_pareto(pts, floor))
+    front, resolved = fronts_with_floor(sweep, "error", floor, tiny)
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11.5, 4.4))
     pareto_panel(ax, sweep, [r for r in sweep if r["name"] in front], floor, "noise floor or resolution",
                  "relative error of the collapse load s_c [-]",
                  "%s DEM vertical cut: each knob from the default" % data["variant"], tiny)
-    for r in rows:
-        if r["name"] in ("reference", "default", "noise_floor") or r["name"] in front:
-            bx.plot([s for s, _ in r["curve"]], [1e3 * u for _, u in r["curve"]],
-                    "k-" if r["name"] == "reference" else "--", lw=2 if r["name"] == "reference" else 1,
-                    label="%s (s_c %.4g)" % (r["name"], r["collapse_load"]))
+    curves_panel(bx, rows, {"reference", "default", "noise_floor"} | front,
+                 lambda r: ([s for s, _ in r["curve"]], [1e3 * u for _, u in r["curve"]]),
+                 lambda r: "%s (s_c %.4g)" % (r["name"], r["collapse_load"]))
     bx.set_xlabel("load s: excavated fraction, then gravity factor [-]")
     bx.set_ylabel("largest horizontal face displacement [mm]")
     bx.set_yscale("log")
     bx.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(os.path.join(outdir, stem + ".png"), dpi=120)
-    plt.close(fig)
+    write_png(fig, os.path.join(outdir, stem + ".png"))
     md = ["# Speed against error: the DEM fidelity of the %s DEM vertical cut" % data["variant"], "",
           data["problem"] + ". Reference: " + data["reference"] + ".", "",
           "Error: " + data["error_definition"] + ". wall_s: one run on one rank, %d runs side by side "

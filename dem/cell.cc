@@ -381,6 +381,11 @@ void PeriodicCell::compute_forces()
       // contact, and that half is unpredictable: branching on it costs a mispredicted branch
       // per pair. The pairs that interact are compacted without branches; a pair that does not
       // interact loses its state here (its spring restarts from zero at the next contact).
+      // Measured and not kept (in-process A/B, 2026-12-21, bitwise the same results): near
+      // records carrying i, j and the shift, with the test setting bits of 64-bit words that
+      // are then read off with ctz. Alone, that loop took 4.4-4.9 ns per near pair against
+      // 7.0-8.0 for this one, but the step as a whole took 0.98x (dry), 1.02x (wet) and 1.03x
+      // (8000 grains) the time: the gathers of pass 2 then wait on one more index.
       std::size_t n_active = 0;
       for (std::size_t q = c0; q < c1; ++q)
         {
@@ -401,7 +406,10 @@ void PeriodicCell::compute_forces()
 
       // Pass 2, in batches of interacting pairs: gather their grains into the batch's columns,
       // run the laws on the columns in a loop without branches (vectorised: the laws are
-      // selects), and scatter forces, torques and history back in list order.
+      // selects), and scatter forces, torques and history back in list order. The columns cost
+      // memory traffic, and the laws' vectorisation pays for it: one scalar loop that gathers,
+      // runs the laws and scatters pair by pair took 1.20x (dry), 1.31x (wet) and 1.33x (dry,
+      // 8000 grains) the time of this kernel (in-process A/B, 2026-12-21).
       for (std::size_t a0 = 0; a0 < n_active; a0 += PairBatch::size)
         {
           const std::size_t nb = std::min(PairBatch::size, n_active - a0);

@@ -9,6 +9,7 @@
 #   speed_vs_error_multiscale   the knobs of the coupled wet biaxial (main job) against a reference;
 #                               --refinement: the reference against each knob one notch finer
 #                               --dry: the same sweep on the dry biaxial, against its own truth
+#                               (--refinement --dry: the dry truth's refinement)
 #   speed_vs_error_skipping     step skipping on a DEM footing: thresholds against wall time
 #   speed_vs_error_rve_paths    the time step on the RVE examples' own paths (triaxial, cyclic, ...)
 #   speed_vs_error_footing      the DEM fidelity knobs of the DEM footing against a refined reference

@@ -27,7 +27,8 @@ runs at a time by default; wall_s is each run's own wall time from its summary.j
 the runs DIR holds; --only: the truth, the default and the rows of those KNOBS, written to
 speed_vs_error_multiscale_only.*). Writes OUTDIR/speed_vs_error_multiscale.json (each setting with wall_s and error),
 speed_vs_error_multiscale.md and speed_vs_error_multiscale.png; with --refinement, only the
-truth and its refinements (REFINED_TRUTH): speed_vs_error_multiscale_refinement.json, .md, .png.
+truth and its refinements (REFINED_TRUTH): speed_vs_error_multiscale_refinement.json, .md, .png
+(with --dry too: the dry truth's, speed_vs_error_multiscale_refinement_dry.*).
 """
 import concurrent.futures
 import csv
@@ -159,13 +160,14 @@ KNOBS = {
 }
 
 
-# The knobs of the dry study (--dry): the numerical knobs of the wet sweep around the default and
-# the noise floor. The wet study's runs from former defaults, its combinations and its naive scheme
-# are not repeated; nor is the sweep around the truth, whose DEM settings are the default's.
+# The knobs of the dry study (--dry): the numerical knobs of the wet sweep around the default, its
+# combinations from the default (whether the wet study's fastest settings hold dry too) and the
+# noise floor. The wet study's runs from former defaults, its other combinations and its naive
+# scheme are not repeated; nor is the sweep around the truth, whose DEM settings are the default's.
 DRY_KNOBS = ["inertial_number", "relax_stress_tolerance", "time_step_factor", "newton_tolerance", "load_step",
              "tangent", "stagnation_tolerance", "extrapolate", "tangent_answer_tolerance",
              "reuse_unchanged_increment", "skip_strain_tolerance", "mass_scaling", "relax_window",
-             "relax_check_interval", "noise_floor"]
+             "relax_check_interval", "combined_from_default", "noise_floor"]
 
 # Knobs that change the packings (another sample, not a numerical error): shown, kept off the fronts.
 SAMPLING_KNOBS = ("particles_per_cell", "stiffness_number", "noise_floor")
@@ -337,13 +339,16 @@ def run_cases(jobs, fn, *args_of_name):
         return {name: f.result() for name, f in futures.items()}
 
 
-def refinement(meniscus, outdir, jobs, work):
+def refinement(meniscus, outdir, jobs, work, dry=False):
     """The truth against each of its refinements (REFINED_TRUTH), on the same packings; writes
-    speed_vs_error_multiscale_refinement.json, .md and a chart of the curves."""
+    speed_vs_error_multiscale_refinement(_dry).json, .md and a chart of the curves. dry: the
+    truth of the dry study (the same settings on the dry biaxial)."""
     cases = [("truth", "truth", "", TRUTH)] + [
         (f"refined_{knob}_{value}", "refined:" + knob, value, {**TRUTH, **ov}) for knob, (value, ov) in REFINED_TRUTH.items()]
+    base, tag, label = (DRY_BASE, "dry_", "dry") if dry else (BASE, "", "wet")
+    prefix = "speed_vs_error_multiscale_refinement" + ("_dry" if dry else "")
     t0 = time.time()
-    done = run_cases(jobs, run, *[(name, meniscus, work, name, ov) for name, _, _, ov in cases])
+    done = run_cases(jobs, run, *[(name, meniscus, work, tag + name, ov, base) for name, _, _, ov in cases])
     truth = done["truth"]
     truth_peak_strain = max(truth["curve"], key=lambda p: p[1])[0]
     rows = []
@@ -361,8 +366,9 @@ def refinement(meniscus, outdir, jobs, work):
                      "peak_deviator_Pa": max(q), "completed": r["completed"],
                      "final_axial_strain": r["curve"][-1][0], "steps": r["steps"], "cutbacks": r["cutbacks"],
                      "newton_iterations": r["newton_iterations"], "curve": r["curve"]})
-    data = {"problem": "refinement of the truth of speed_vs_error_multiscale (examples/bvp/biaxial_wet.prm with "
-                       "the truth's settings): each knob one notch finer, the others at the truth's",
+    data = {"problem": "refinement of the truth of speed_vs_error_multiscale%s (examples/bvp/biaxial_%s.prm with "
+                       "the truth's settings): each knob one notch finer, the others at the truth's" % (
+                           " --dry" if dry else "", label), "label": label,
             "error_definition": "the truth's errors against each finer run: relative error of the peak deviator "
                                 "(truth_peak_error), relative L2 of q(axial strain) over the common range over the "
                                 "finer run's peak (truth_l2_error), the deviator at the end of the common range "
@@ -370,11 +376,12 @@ def refinement(meniscus, outdir, jobs, work):
             "truth": {"wall_s": truth["wall_s"], "peak_deviator_Pa": max(q for _, q in truth["curve"]),
                       "completed": truth["completed"], "steps": truth["steps"], "curve": truth["curve"]},
             "jobs": jobs, "sum_of_run_wall_s": truth["wall_s"] + sum(r["wall_s"] for r in rows), "results": rows}
-    publish(data, outdir, "speed_vs_error_multiscale_refinement", refinement_report, t0)
+    publish(data, outdir, prefix, lambda d, o: refinement_report(d, o, prefix), t0)
 
 
-def refinement_report(data, outdir):
+def refinement_report(data, outdir, prefix="speed_vs_error_multiscale_refinement"):
     truth, rows, jobs = data["truth"], data["results"], data["jobs"]
+    label = data.get("label", "wet")  # the refinement stored before --dry is of the wet truth
     truth_peak_strain = max(truth["curve"], key=lambda p: p[1])[0]
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     ax.plot(*zip(*truth["curve"]), "k-", lw=2, label="truth")
@@ -382,32 +389,32 @@ def refinement_report(data, outdir):
         ax.plot(*zip(*r["curve"]), "--", lw=1, label="%s %s" % (r["knob"], r["value"]))
     ax.set_xlabel("axial strain [-] (compression positive)")
     ax.set_ylabel("deviator q = sigma_1 - sigma_3 [Pa] (compression positive)")
-    ax.set_title("wet biaxial (8 DEM cells): the truth and its refinements")
+    ax.set_title(label + " biaxial (8 DEM cells): the truth and its refinements")
     ax.legend(fontsize=7)
-    write_png(fig, os.path.join(outdir, "speed_vs_error_multiscale_refinement.png"))
-    md = ["# Refinement of the multiscale truth", "", data["problem"] + ".", "",
+    write_png(fig, os.path.join(outdir, prefix + ".png"))
+    md = ["# Refinement of the multiscale truth" + (" (dry)" if label == "dry" else ""), "", data["problem"] + ".", "",
           "Error: " + data["error_definition"] + ". wall_s: one run on one rank, %d runs side by side "
-          "(benchmarks/speed_vs_error/multiscale.py --refinement)." % jobs, "",
+          "(benchmarks/speed_vs_error/multiscale.py --refinement%s)." % (jobs, " --dry" if label == "dry" else ""), "",
           "Truth: peak deviator %.1f Pa at %.4g axial strain, %.0f s. A finer run that stopped early (Newton "
           "could not meet its tolerance and the step fell below the minimum) has its peak compared only if it "
           "got past the truth's peak and turned down." % (
               data["truth"]["peak_deviator_Pa"], truth_peak_strain, truth["wall_s"]), "",
-          "![refinement](speed_vs_error_multiscale_refinement.png)", "",
+          "![refinement](%s.png)" % prefix, "",
           "| finer knob | value | wall_s | its peak q [Pa] | truth's peak error | truth's L2 error | truth's end error | steps | complete |",
           "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         md.append(f"| {r['knob'][len('refined:'):]} | {r['value']} | {r['wall_s']:.0f} | {r['peak_deviator_Pa']:.1f} | "
                   f"{'-' if r['truth_peak_error'] is None else format(r['truth_peak_error'], '.4f')} | {r['truth_l2_error']:.4f} | {r['truth_final_error']:.4f} | {r['steps']} | "
                   f"{'yes' if r['completed'] else 'no (' + format(r['final_axial_strain'], '.4f') + ')'} |")
-    write_atomic(os.path.join(outdir, "speed_vs_error_multiscale_refinement.md"), "\n".join(md) + "\n")
+    write_atomic(os.path.join(outdir, prefix + ".md"), "\n".join(md) + "\n")
 
 
 def main():
     meniscus, outdir, jobs, work = command_line("multiscale")
     if "--refinement" in sys.argv:
-        if "--dry" in sys.argv:
-            sys.exit("--refinement is of the wet truth only: drop --dry")
-        return refinement(meniscus, outdir, jobs, work)
+        if "--only" in sys.argv:
+            sys.exit("--refinement and --only: choose one (--refinement runs the truth's refinements)")
+        return refinement(meniscus, outdir, jobs, work, dry="--dry" in sys.argv)
     dry = "--dry" in sys.argv
     if dry and "--only" in sys.argv:
         sys.exit("--dry and --only: choose one (--dry runs the knobs of DRY_KNOBS)")
@@ -555,8 +562,8 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
               if updates not in (None, "0") else "") + ") with the scaled-network tangent instead of the "
           "secant one: the default's error is what its tangent changes in the converged path, and the truth's own "
           + ("DEM error is what the sweep around it (second table) shows" if label == "wet" else
-             "DEM error is that of the wet truth, whose DEM settings it shares (the sweep around it and its "
-             "refinement are run on the wet biaxial)") + " (benchmarks/speed_vs_error/multiscale.py). "
+             "DEM error is what its refinement on this file shows (--refinement --dry; the sweep around the "
+             "truth is run on the wet biaxial, whose truth has the same DEM settings)") + " (benchmarks/speed_vs_error/multiscale.py). "
           "Runs whose answers agree in every figure (a switch that never acted) are one computation and stand on "
           "the fronts at the fastest of their wall times.",
           "", f"Truth: peak deviator {data['truth_peak_deviator_Pa']:.1f} Pa, {by['truth']['wall_s']:.0f} s. "
@@ -597,9 +604,10 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
                "the error of one knob without the default's other approximations.", "",
                "![pareto](%s_reference.png)" % prefix, ""]
         md += table(ref_rows, ref_front, ref_front_l2)
-    if label == "wet" and os.path.exists(os.path.join(outdir, "speed_vs_error_multiscale_refinement.md")):
-        md += ["", "The truth against each knob one notch finer (its own error, `--refinement`): "
-               "[speed_vs_error_multiscale_refinement.md](speed_vs_error_multiscale_refinement.md)."]
+    refined = "speed_vs_error_multiscale_refinement" + ("_dry" if label == "dry" else "") + ".md"
+    if os.path.exists(os.path.join(outdir, refined)):
+        md += ["", "The truth against each knob one notch finer (its own error, `--refinement%s`): [%s](%s)." % (
+            " --dry" if label == "dry" else "", refined, refined)]
     write_atomic(os.path.join(outdir, prefix + ".md"), "\n".join(md) + "\n")
 
 

@@ -116,6 +116,9 @@ void contact_batch(PairBatch &B, std::size_t nb, const BatchLaws &c, BatchSums &
       ft = {touch ? ft.x : 0.0, touch ? ft.y : 0.0, touch ? ft.z : 0.0};
       const double F0 = fn * n.x + ft.x, F1 = fn * n.y + ft.y, F2 = fn * n.z + ft.z;
       B.f[0][k] = F0, B.f[1][k] = F1, B.f[2][k] = F2;
+      // Only the capillary forces read the normals back, but leaving these stores out of the
+      // dry kernel (a template switch) made GCC 12 compile the loop otherwise: 1.5x the time
+      // per step and results changed in the last bit (in-process A/B, 2026-12-21).
       B.n[0][k] = n.x, B.n[1][k] = n.y, B.n[2][k] = n.z;
       if constexpr (tangential != TangentialLaw::none)
         {

@@ -61,6 +61,13 @@ TRUTH = {
     ("DEM cells", "relax stress tolerance"): "1e-3",
     ("DEM cells", "maximum relax steps"): "6000",
     ("DEM cells", "tangent"): "scaled-network",
+    # Pinned at the values the truth has always run with, so that a default that changes them
+    # (the combinations from the default are the candidates) leaves the truth where it is.
+    ("DEM cells", "mass scaling"): "false",
+    ("DEM cells", "relax window"): "100",
+    ("DEM cells", "relax check interval"): "0",
+    ("Newton", "relative tolerance"): "2e-3",
+    ("Load stepping", "extrapolate"): "false",
 }
 # The main job's DEM settings from 6460bda to 92a4325.
 UNTIL_92A4325 = {

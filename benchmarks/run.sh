@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The one entry point for every benchmark:  benchmarks/run.sh NAME [args]
 #   dem_throughput   particle-steps/s of the periodic cell, dry and wet, 1000 and 8000 grains
+#   kernel_ab REV [N] [dry|wet] [CHUNKS]  dem/ at REV against the working tree, in one process
 #   viscous_limit    the stability of eq. 2's viscous friction against the time step (the limit's figures)
 #   relaxation       ways of relaxing one biaxial_512 cell after an increment: DEM steps against the curve
 #   fem_scaling      assembly and solve time per Newton iteration, 1e4 and 1e5 dofs, 1 and 2 ranks
@@ -32,6 +33,7 @@ scripts/setup.sh >/dev/null
 mkdir -p benchmarks/results
 case "$name" in
   dem_throughput) build/bin/bench_dem_throughput benchmarks/results/dem_throughput.json "$@" ;;
+  kernel_ab) benchmarks/kernel_ab/run.sh "$@" ;;
   viscous_limit) build/bin/bench_viscous_limit benchmarks/results/viscous_limit.json ;;
   relaxation) build/bin/bench_relaxation benchmarks/results/relaxation.json ;;
   seed_table1) q=""; for a in "$@"; do [ "$a" = --quick ] && q=_quick; done; build/bin/bench_seed_table1 results/seed_table1$q "$@" && /usr/bin/python3 benchmarks/seed_table1/plot_table1.py results/seed_table1$q benchmarks/results seed_table1$q ;;

@@ -346,13 +346,19 @@ def run_cases(jobs, fn, *args_of_name):
         return {name: f.result() for name, f in futures.items()}
 
 
+def variant(dry):
+    """(base file, run-name tag, label) of the wet or the dry biaxial: the dry runs carry their
+    own names, so that one --work directory can hold both studies."""
+    return (DRY_BASE, "dry_", "dry") if dry else (BASE, "", "wet")
+
+
 def refinement(meniscus, outdir, jobs, work, dry=False):
     """The truth against each of its refinements (REFINED_TRUTH), on the same packings; writes
     speed_vs_error_multiscale_refinement(_dry).json, .md and a chart of the curves. dry: the
     truth of the dry study (the same settings on the dry biaxial)."""
     cases = [("truth", "truth", "", TRUTH)] + [
         (f"refined_{knob}_{value}", "refined:" + knob, value, {**TRUTH, **ov}) for knob, (value, ov) in REFINED_TRUTH.items()]
-    base, tag, label = (DRY_BASE, "dry_", "dry") if dry else (BASE, "", "wet")
+    base, tag, label = variant(dry)
     prefix = "speed_vs_error_multiscale_refinement" + ("_dry" if dry else "")
     t0 = time.time()
     done = run_cases(jobs, run, *[(name, meniscus, work, tag + name, ov, base) for name, _, _, ov in cases])
@@ -443,8 +449,7 @@ def main():
             sys.exit(f"--only: unknown knob(s) {', '.join(unknown)}; allowed: {', '.join(KNOBS)}")
         cases = [c for c in cases if c[1] in ("truth", "default") or c[1].removeprefix("ref:") in only]
     prefix = "speed_vs_error_multiscale" + ("_only" if only else "") + ("_dry" if dry else "")
-    # the dry runs carry their own names, so that one --work directory can hold both studies
-    base, tag = (DRY_BASE, "dry_") if dry else (BASE, "")
+    base, tag, label = variant(dry)
     t0 = time.time()
     done = run_cases(jobs, run, *[(name, meniscus, work, tag + name, ov, base) for name, _, _, ov in cases])
     ref = done["truth"]["curve"]
@@ -465,7 +470,7 @@ def main():
     naive = by.get("naive_3000")
     problem = ("dry biaxial, examples/bvp/biaxial_dry.prm (8 DEM cells of 200 grains, w = 0, 300 Pa)" if dry else
                "wet biaxial, examples/bvp/biaxial_wet.prm (8 DEM cells of 200 grains, w = 1 %, 300 Pa)")
-    data = {"problem": problem, "label": "dry" if dry else "wet",
+    data = {"problem": problem, "label": label,
             "error_definition": "relative error of the peak deviator against the truth run (error); relative L2 "
                                 "of q(axial strain) over the common range, sampled every 1e-3, over the truth's peak (l2_error); "
                                 "the deviator's error at the end of the common range, over the truth's peak (final_error: the "

@@ -2,7 +2,7 @@
 # Installs what is missing, builds Release, and runs the main job on its built-in input:
 # the multiscale plane-strain biaxial test, dry and wet (w = 1 %), at a confining pressure of
 # 300 Pa, with a periodic capillary DEM cell at every Gauss point (examples/bvp/biaxial_dry.prm,
-# examples/bvp/biaxial_wet.prm). Both run side by side (one core each), about 35 s each.
+# examples/bvp/biaxial_wet.prm). Both run side by side (one core each), under 10 s each.
 # Results: results/bvp/biaxial_dry/, results/bvp/biaxial_wet/, results/bvp/biaxial.png
 set -euo pipefail
 cd "$(dirname "$0")"

@@ -3,9 +3,9 @@
 (examples/bvp/biaxial_wet.prm: 8 DEM cells of 200 grains at w = 1 %, 300 Pa, axial strain 2 %).
 
 Every setting is one `meniscus bvp` run (one rank) of that file with one knob changed from the
-example's own settings (the sweep is around the default). The truth (TRUTH) has the default's
-DEM settings, which refine those of the default until 92a4325 once more, with the
-scaled-network tangent instead of the secant one; the refinement study is the sequence PREVIOUS
+example's own settings (the sweep is around the default). The truth (TRUTH) has the DEM
+settings of the default until 44328af, which refine those of the default until 92a4325 once
+more, with the scaled-network tangent instead of the secant one; the refinement study is the sequence PREVIOUS
 (the main job's settings until 6460bda) -> UNTIL_92A4325 -> TRUTH and the knobs' sweeps around
 the truth (AROUND_TRUTH), which give the truth's own DEM error. The same packings are
 used everywhere (the cells' seeds do not change), except for the particles-per-cell knob, whose
@@ -51,10 +51,12 @@ BASE = "examples/bvp/biaxial_wet.prm"
 DRY_BASE = "examples/bvp/biaxial_dry.prm"
 # The truth: the DEM knobs of the default until 92a4325 (UNTIL_92A4325) refined once more, the
 # inertial number halved and the relaxation tolerance divided by three, with the scaled-network tangent
-# and Newton to the example's tolerance. The default since then has the truth's DEM settings and
-# the secant tangent (and, since 2026-12-21, updates at twice the truth's time step): its
-# distance to the truth is what these change in the converged path, and the truth's own DEM
-# error is what its refinement study (AROUND_TRUTH, REFINED_TRUTH) shows.
+# and Newton to the example's tolerance. The default from then to 44328af had the truth's DEM
+# settings and the secant tangent (and, from 2026-12-21, updates at twice the truth's time step);
+# after 44328af it adds mass scaling, relaxation to 3e-3 over windows of 50, Newton 1e-2 and
+# extrapolation (DIFFERS_FROM_TRUTH): its distance to the truth is what these change in the
+# converged path, and the truth's own DEM error is what its refinement study (AROUND_TRUTH,
+# REFINED_TRUTH) shows.
 TRUTH = {
     ("DEM cells", "update time step factor"): "0",  # the updates at the preparation's step (0.1)
     ("DEM cells", "inertial number"): "1.25e-3",
@@ -69,8 +71,22 @@ TRUTH = {
     ("Newton", "relative tolerance"): "2e-3",
     ("Load stepping", "extrapolate"): "false",
 }
-# The main job's DEM settings from 6460bda to 92a4325.
+# The default's entries a report states against the truth's (truth_versus_default).
+DIFFERS_FROM_TRUTH = [("DEM cells", "mass scaling"), ("DEM cells", "relax stress tolerance"),
+                      ("DEM cells", "relax window"), ("Newton", "relative tolerance"), ("Load stepping", "extrapolate")]
+# The main job's settings until 44328af: the truth's DEM settings with the secant tangent and the
+# updates at time-step factor 0.2 (the entries today's default changes).
+UNTIL_44328AF = {
+    ("DEM cells", "mass scaling"): "false",
+    ("DEM cells", "relax stress tolerance"): "1e-3",
+    ("Newton", "relative tolerance"): "2e-3",
+    ("Load stepping", "extrapolate"): "false",
+    ("DEM cells", "relax window"): "100",
+}
+
+# The main job's DEM settings from 6460bda to 92a4325 (the entries of UNTIL_44328AF as they were then).
 UNTIL_92A4325 = {
+    **UNTIL_44328AF,
     ("DEM cells", "update time step factor"): "0",  # the updates at the preparation's step (0.1)
     ("DEM cells", "inertial number"): "2.5e-3",
     ("DEM cells", "relax stress tolerance"): "3e-3",
@@ -79,6 +95,7 @@ UNTIL_92A4325 = {
 }
 # The main job's settings until 6460bda (the 'default' of the first campaign).
 PREVIOUS = {
+    **UNTIL_44328AF,
     ("DEM cells", "update time step factor"): "0",  # the updates at the preparation's step (0.1)
     ("DEM cells", "inertial number"): "5e-3",
     ("DEM cells", "relax stress tolerance"): "1e-2",
@@ -96,38 +113,71 @@ def step(v):
             ("Load stepping", "minimum step"): str(float(v) / 10)}
 
 
-# knob -> list of (value shown, overrides of the default)
-KNOBS = {
-    "inertial_number": [(v, {("DEM cells", "inertial number"): v}) for v in ("2.5e-3", "5e-3")],
-    "relax_stress_tolerance": [(v, {("DEM cells", "relax stress tolerance"): v}) for v in ("3e-3", "1e-2")],
+# The parameter entry a knob sets (the knobs set one entry; load_step and skip_strain_tolerance more).
+ENTRY = {
+    "inertial_number": ("DEM cells", "inertial number"),
+    "relax_stress_tolerance": ("DEM cells", "relax stress tolerance"),
     # the updates' time step (the default's is 0.2 since 2026-12-21, the truth's 0.1); until
     # 2026-12-21 this knob set the Numerics 'time step factor', which also prepares the packings
     # (other samples): the committed rows of 2026-12-16 are of that kind
-    "time_step_factor": [(v, {("DEM cells", "update time step factor"): v}) for v in ("0.3", "0.1", "0.05")],
-    "newton_tolerance": [(v, {("Newton", "relative tolerance"): v}) for v in ("1e-2", "5e-3")],
-    "load_step": [(v, step(v)) for v in ("0.2", "0.05")],
-    "tangent": [(v, {("DEM cells", "tangent"): v}) for v in ("network", "perturbation", "scaled-network")],
-    "stagnation_tolerance": [(v, {("Newton", "stagnation tolerance"): v}) for v in ("1e-2",)],
-    "extrapolate": [("true", {("Load stepping", "extrapolate"): "true"})],
-    "tangent_answer_tolerance": [(v, {("DEM cells", "tangent answer tolerance"): v}) for v in ("1e-5", "1e-4")],
-    "reuse_unchanged_increment": [("false", {("DEM cells", "reuse unchanged increment"): "false"})],
-    "skip_strain_tolerance": [(v, {("DEM cells", "skip strain tolerance"): v,
-                                   ("DEM cells", "skip error tolerance"): "1e-2"}) for v in ("1e-3",)],
+    "time_step_factor": ("DEM cells", "update time step factor"),
+    "newton_tolerance": ("Newton", "relative tolerance"),
+    "tangent": ("DEM cells", "tangent"),
+    "stagnation_tolerance": ("Newton", "stagnation tolerance"),
+    "extrapolate": ("Load stepping", "extrapolate"),
+    "tangent_answer_tolerance": ("DEM cells", "tangent answer tolerance"),
+    "reuse_unchanged_increment": ("DEM cells", "reuse unchanged increment"),
     # every grain given the heaviest grain's mass during an update (the time step sqrt(m_max/m_min)
     # longer; the equilibrium does not depend on the masses, the dynamic path to it does), and the
     # relaxation checked over shorter windows: benchmarks/run.sh relaxation measures both on one cell
-    "mass_scaling": [("true", {("DEM cells", "mass scaling"): "true"})],
-    "relax_window": [(v, {("DEM cells", "relax window"): v}) for v in ("50",)],
+    "mass_scaling": ("DEM cells", "mass scaling"),
+    "relax_window": ("DEM cells", "relax window"),
     # the same criterion (the change over a whole window) tested more often than once per window
-    "relax_check_interval": [(v, {("DEM cells", "relax check interval"): v}) for v in ("25",)],
-    "particles_per_cell": [(v, {("DEM cells/Packing", "number of grains"): v}) for v in ("100", "400")],
+    "relax_check_interval": ("DEM cells", "relax check interval"),
+    "particles_per_cell": ("DEM cells/Packing", "number of grains"),
     # the default on another packing library (seed 11 instead of 1): the spread of the sampling
     # of 8 cells, the floor under any error a numerical knob can be resolved at
-    "noise_floor": [("seed_11", {("DEM cells/Packing", "seed"): "11"})],
+    "noise_floor": ("DEM cells/Packing", "seed"),
     # k_n [N/m]; stiffness number kappa = k_n / (p <D>) = 2020 at the default's 1000 N/m (the
     # packings are prepared with it, so, as for the cell size, they differ from the default's)
-    "stiffness_number": [(v, {("DEM cells/Material", "normal stiffness"): v}) for v in ("300", "3000")],
-    "previous_default": [("", PREVIOUS), ("until_92a4325", UNTIL_92A4325)],
+    "stiffness_number": ("DEM cells/Material", "normal stiffness"),
+}
+
+
+def setting(knob, value):
+    """The overrides that set a knob to a value."""
+    if knob == "load_step":
+        return step(value)
+    if knob == "skip_strain_tolerance":
+        return {("DEM cells", "skip strain tolerance"): value, ("DEM cells", "skip error tolerance"): "1e-2"}
+    return {ENTRY[knob]: value.removeprefix("seed_")}
+
+
+# knob -> the values swept from the default (each the other side of the default's value, or both)
+SWEPT = {
+    "inertial_number": ("2.5e-3", "5e-3"),
+    "relax_stress_tolerance": ("1e-3", "1e-2"),
+    "time_step_factor": ("0.3", "0.1", "0.05"),
+    "newton_tolerance": ("2e-3", "5e-3", "3e-2"),
+    "load_step": ("0.2", "0.05"),
+    "tangent": ("network", "perturbation", "scaled-network"),
+    "stagnation_tolerance": ("1e-2",),
+    "extrapolate": ("false",),
+    "tangent_answer_tolerance": ("1e-5", "1e-4"),
+    "reuse_unchanged_increment": ("false",),
+    "skip_strain_tolerance": ("1e-3",),
+    "mass_scaling": ("false",),
+    "relax_window": ("100", "25"),
+    "relax_check_interval": ("10",),
+    "particles_per_cell": ("100", "400"),
+    "noise_floor": ("seed_11",),
+    "stiffness_number": ("300", "3000"),
+}
+
+# knob -> list of (value shown, overrides of the default)
+KNOBS = {knob: [(v, setting(knob, v)) for v in values] for knob, values in SWEPT.items()}
+KNOBS.update({
+    "previous_default": [("", PREVIOUS), ("until_92a4325", UNTIL_92A4325), ("until_44328af", UNTIL_44328AF)],
     # Cheap knobs together (errors of separate knobs need not add up), from the default until
     # 92a4325 (the campaign that found the secant tangent; those runs are kept as they were) ...
     "combined": [(v, {**UNTIL_92A4325, **o}) for v, o in [
@@ -143,8 +193,8 @@ KNOBS = {
                                                         ("Newton", "relative tolerance"): "1e-2",
                                                         ("DEM cells", "tangent"): "secant",
                                                         ("Load stepping", "extrapolate"): "true"})]],
-    # ... and from today's default (secant tangent)
-    "combined_from_default": [
+    # ... and from the default until 44328af (these found today's default: the last is it)
+    "combined_from_default": [(v, {**UNTIL_44328AF, **o}) for v, o in [
         ("relax_3e-3+newton_1e-2+extrapolate", {("DEM cells", "relax stress tolerance"): "3e-3",
                                                 ("Newton", "relative tolerance"): "1e-2",
                                                 ("Load stepping", "extrapolate"): "true"}),
@@ -156,7 +206,7 @@ KNOBS = {
         ("mass_scaling+relax_3e-3+newton_1e-2+extrapolate", {("DEM cells", "mass scaling"): "true",
                                                              ("DEM cells", "relax stress tolerance"): "3e-3",
                                                              ("Newton", "relative tolerance"): "1e-2",
-                                                             ("Load stepping", "extrapolate"): "true"})],
+                                                             ("Load stepping", "extrapolate"): "true"})]],
     # at the DEM fidelity of the default until 92a4325, coarser than today's: the naive runs are
     # the cheaper for it, and the speed-up over them a lower bound
     "naive": [(v, {**UNTIL_92A4325,
@@ -164,17 +214,18 @@ KNOBS = {
                    ("DEM cells", "relax stress tolerance"): "0",
                    ("DEM cells", "relax unbalanced force tolerance"): "0",
                    ("DEM cells", "maximum relax steps"): v}) for v in ("1000", "3000")],
-}
+})
 
 
 # The knobs of the dry study (--dry): the numerical knobs of the wet sweep around the default, its
-# combinations from the default (whether the wet study's fastest settings hold dry too) and the
-# noise floor. The wet study's runs from former defaults, its other combinations and its naive
-# scheme are not repeated; nor is the sweep around the truth, whose DEM settings are the default's.
+# combinations from the default until 44328af (whether the wet study's fastest settings hold dry
+# too) with the former defaults, and the noise floor. The wet study's other combinations and its
+# naive scheme are not repeated; nor is the sweep around the truth, whose DEM settings are those
+# of the default until 44328af.
 DRY_KNOBS = ["inertial_number", "relax_stress_tolerance", "time_step_factor", "newton_tolerance", "load_step",
              "tangent", "stagnation_tolerance", "extrapolate", "tangent_answer_tolerance",
              "reuse_unchanged_increment", "skip_strain_tolerance", "mass_scaling", "relax_window",
-             "relax_check_interval", "combined_from_default", "noise_floor"]
+             "relax_check_interval", "previous_default", "combined_from_default", "noise_floor"]
 
 # Knobs that change the packings (another sample, not a numerical error): shown, kept off the fronts.
 SAMPLING_KNOBS = ("particles_per_cell", "stiffness_number", "noise_floor")
@@ -223,12 +274,7 @@ def around_truth_cases():
     cases = []
     for knob, values in AROUND_TRUTH.items():
         for value in values:
-            if knob in ("inertial_number", "relax_stress_tolerance", "tangent"):
-                ov = {("DEM cells", knob.replace("_", " ")): value}
-            elif knob == "time_step_factor":  # 0.2, the default's value, is not in its sweep
-                ov = {("DEM cells", "update time step factor"): value}
-            else:
-                ov = dict(next(o for v, o in KNOBS[knob] if v == value))
+            ov = setting(knob, value)
             merged = dict(TRUTH)
             merged.update(ov)
             cases.append((f"ref_{knob}_{value}", "ref:" + knob, value, merged))
@@ -291,6 +337,9 @@ def run_meniscus(meniscus, work, name, overrides, base=BASE, command="bvp", quie
     same = (os.path.exists(summary_file) and os.path.exists(prm) and
             effective_parameters(meniscus, open(prm).read(), command) == effective_parameters(meniscus, text, command))
     if not same:
+        # the old results go first: a run that fails must not leave them beside its parameters
+        if os.path.exists(summary_file):
+            os.remove(summary_file)
         with open(prm, "w") as f:
             f.write(text)
         p = subprocess.run([meniscus, command, prm], capture_output=True, text=True)
@@ -481,9 +530,12 @@ def main():
             "fastest_within_2pct": fastest_ok["name"] if fastest_ok else None, "only": only, "results": results}
     # what the report says of the default's updates is read from the default's own run (the
     # campaigns stored before 2026-12-21 do not carry it: their default ran at the truth's 0.1)
-    default_prm = open(os.path.join(work, tag + "default.prm")).read()
-    data["default_update_time_step_factor"] = effective_parameters(meniscus, default_prm)[
-        ("DEM cells", "update time step factor")]
+    default_prm = effective_parameters(meniscus, open(os.path.join(work, tag + "default.prm")).read())
+    data["default_update_time_step_factor"] = default_prm[("DEM cells", "update time step factor")]
+    # the entries in which the default differs from the truth beyond the tangent and the updates'
+    # time step (the campaigns stored before these were written had the truth's values there)
+    if default_prm[("DEM cells", "mass scaling")] == "true":
+        data["default_settings"] = {f"{s}/{e}": default_prm[s, e] for s, e in DIFFERS_FROM_TRUTH}
     publish(data, outdir, prefix, lambda d, o: report(d, o, prefix), t0)
 
 
@@ -546,12 +598,33 @@ def table(rows, front, front_l2):
     return md
 
 
+def truth_versus_default(data):
+    """What the truth is, said against the default the campaign ran."""
+    updates = data.get("default_update_time_step_factor")
+    settings = data.get("default_settings")
+    if not settings:  # the default until 44328af: the truth's DEM settings, another tangent
+        return ("The truth has the default's DEM settings (a refinement of the DEM settings "
+                "used until 92a4325, previous_default_until_92a4325" + (
+                    "; its updates at the preparation's time step 0.1, the default's at time-step factor %s" % updates
+                    if updates not in (None, "0") else "") + ") with the scaled-network tangent instead of the "
+                "secant one: the default's error is what its tangent changes in the converged path")
+    s = {k.split("/")[-1]: v for k, v in settings.items()}
+    return ("The truth (a refinement of the DEM settings used until 92a4325, previous_default_until_92a4325) has the "
+            "scaled-network tangent, updates at the preparation's time step 0.1, relaxation to %s of p over windows "
+            "of %s steps, no mass scaling, Newton %s and no extrapolation; the default until 44328af "
+            "(previous_default_until_44328af) differed from it in its tangent (secant) and updates (0.2) only. The "
+            "default has the secant tangent, updates at time-step factor %s, mass scaling %s, relaxation to %s over "
+            "windows of %s, Newton %s, extrapolation %s: its error is what these change in the converged path" % (
+                TRUTH["DEM cells", "relax stress tolerance"], TRUTH["DEM cells", "relax window"],
+                TRUTH["Newton", "relative tolerance"], updates, s["mass scaling"], s["relax stress tolerance"],
+                s["relax window"], s["relative tolerance"], s["extrapolate"]))
+
+
 def report(data, outdir, prefix="speed_vs_error_multiscale"):
     # around the default (what a user changes from the example) and around the reference
     rows = [r for r in data["results"] if r["knob"] != "truth" and not r["knob"].startswith("ref:")]
     ref_rows = [r for r in data["results"] if r["knob"] == "truth" or r["knob"].startswith("ref:")]
     label = data.get("label", "wet")  # the JSONs written before --dry are all of the wet biaxial
-    updates = data.get("default_update_time_step_factor")
     by = {r["name"]: r for r in data["results"]}
     floor = by.get("noise_floor_seed_11")
     numeric, front, front_l2, resolved, resolved_l2 = fronts(rows, floor)
@@ -568,11 +641,7 @@ def report(data, outdir, prefix="speed_vs_error_multiscale"):
             if data.get("only") else []),
           "Error: " + data["error_definition"] + ". wall_s: one run on one rank, two runs side by side on this "
           "shared 2-core machine (ratios within the campaign are what counts). Each knob is changed alone from "
-          "the example's default. The truth has the default's DEM settings (a refinement of the DEM settings "
-          "used until 92a4325, previous_default_until_92a4325" + (
-              "; its updates at the preparation's time step 0.1, the default's at time-step factor %s" % updates
-              if updates not in (None, "0") else "") + ") with the scaled-network tangent instead of the "
-          "secant one: the default's error is what its tangent changes in the converged path, and the truth's own "
+          "the example's default. " + truth_versus_default(data) + ", and the truth's own "
           + ("DEM error is what the sweep around it (second table) shows" if label == "wet" else
              "DEM error is what its refinement on this file shows (--refinement --dry; the sweep around the "
              "truth is run on the wet biaxial, whose truth has the same DEM settings)") + " (benchmarks/speed_vs_error/multiscale.py). "

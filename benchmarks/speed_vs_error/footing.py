@@ -56,6 +56,26 @@ CASES = {
 }
 
 
+# The footing study's own rows beyond CASES (which the vertical cuts and the unload-reload path
+# share): the main job's switches (examples/bvp/biaxial_wet.prm after 44328af: secant tangent,
+# updates at time-step factor 0.2 with mass scaling, relaxation windows of 50 steps,
+# extrapolation) at the example's inertial number, relaxation and Newton tolerances, and the same
+# at the main job's inertial number.
+MAIN_JOB_SWITCHES = {
+    ("DEM cells", "tangent"): "secant",
+    ("DEM cells", "update time step factor"): "0.2",
+    ("DEM cells", "mass scaling"): "true",
+    ("DEM cells", "relax window"): "50",
+    ("Load stepping", "extrapolate"): "true",
+}
+FOOTING_CASES = {
+    **CASES,
+    "combined_main_job": ("combined", "main job's switches", MAIN_JOB_SWITCHES),
+    "combined_main_job_inertial_number_2.5e-3": ("combined", "main job's switches, inertial number 2.5e-3",
+                                                 {**MAIN_JOB_SWITCHES, ("DEM cells", "inertial number"): "2.5e-3"}),
+}
+
+
 def loaded(curve):
     return [(s, p) for s, p in curve if s > 0]
 
@@ -71,10 +91,10 @@ def main():
     t0 = time.time()
     # the reference first: it is the longest run
     done = run_cases(jobs, one, *[(n, meniscus, work, ("wet_" if wet else "") + n, {**c[2], **(WET if wet else {})})
-                                  for n, c in CASES.items()])
+                                  for n, c in FOOTING_CASES.items()])
     ref = loaded(done["reference"]["curve"])
     results = []
-    for name, (knob, value, _) in CASES.items():
+    for name, (knob, value, _) in FOOTING_CASES.items():
         r = done[name]
         l2, peak, end = curve_errors(loaded(r["curve"]), ref)
         results.append({"name": name, "knob": knob, "value": value, "wall_s": r["wall_s"], "error": l2,

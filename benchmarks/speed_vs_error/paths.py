@@ -44,21 +44,47 @@ def knob(name, value, entry, section="DEM cells", **more):
     return (name, value, {(section, entry): value, **{(section, k.replace("_", " ")): v for k, v in more.items()}})
 
 
-# The drying-wetting example's DEM knobs (inertial number 2.5e-3 since 2026-12-21, 5e-3 before:
-# the first campaign of this study found its error resolved above the noise floor; relaxation to
-# the default 1e-2 with at most 500 steps, updates at the preparation's time step): one notch
-# each way of each, and the Newton tolerance.
+# The drying-wetting example's settings until 44328af: inertial number 2.5e-3 (5e-3 until the
+# second campaign of 2026-12-21), relaxation to the default 1e-2 over windows of 100 steps with
+# at most 500, the scaled-network tangent, updates at the preparation's time step, Newton 5e-3.
+DRYING_WETTING_UNTIL_44328AF = {
+    ("DEM cells", "inertial number"): "2.5e-3",
+    ("DEM cells", "tangent"): "scaled-network",
+    ("DEM cells", "update time step factor"): "0",
+    ("DEM cells", "mass scaling"): "false",
+    ("DEM cells", "relax stress tolerance"): "1e-2",
+    ("DEM cells", "relax window"): "100",
+    ("DEM cells", "maximum relax steps"): "500",
+    ("Newton", "relative tolerance"): "5e-3",
+    ("Load stepping", "extrapolate"): "false",
+    ("Newton", "stagnation tolerance"): "0",
+    ("Newton", "maximum iterate strain"): "0",
+}
+# Its reference: those settings refined (inertial number 1.25e-3, relaxation to 1e-3 of p), as
+# in the campaigns before 44328af, so that every stored run keeps its reference.
+DRYING_WETTING_REFERENCE = {**DRYING_WETTING_UNTIL_44328AF, **REFERENCE}
+
+# The example's knobs since 44328af, when it took the main job's DEM and Newton settings (the rows
+# 'combined' of the second campaign, speed_vs_error_drying_wetting_second_campaign.md): one notch
+# each way of each, each switch off, the Newton tolerance either way.
 DRYING_WETTING_CASES = {
-    "reference": ("reference", "", REFERENCE),
+    "reference": ("reference", "", DRYING_WETTING_REFERENCE),
     "default": ("default", "", {}),
-    "inertial_number_5e-3": knob("inertial number", "5e-3", "inertial number"),
-    "inertial_number_1.25e-3": knob("inertial number", "1.25e-3", "inertial number"),
-    "relax_stress_tolerance_3e-2": knob("relax stress tolerance", "3e-2", "relax stress tolerance"),
-    "relax_stress_tolerance_3e-3": knob("relax stress tolerance", "3e-3", "relax stress tolerance",
-                                        maximum_relax_steps="3000"),
-    "maximum_relax_steps_2000": knob("maximum relax steps", "2000", "maximum relax steps"),
-    "update_time_step_factor_0.2": knob("update time step factor", "0.2", "update time step factor"),
-    "newton_tolerance_1e-2": knob("Newton relative tolerance", "1e-2", "relative tolerance", section="Newton"),
+    "previous_default": ("previous default", "until 44328af", DRYING_WETTING_UNTIL_44328AF),
+    "inertial_number_2.5e-3": knob("inertial number", "2.5e-3", "inertial number"),
+    "inertial_number_6.25e-4": knob("inertial number", "6.25e-4", "inertial number"),
+    "relax_stress_tolerance_1e-2": knob("relax stress tolerance", "1e-2", "relax stress tolerance"),
+    "relax_stress_tolerance_1e-3": knob("relax stress tolerance", "1e-3", "relax stress tolerance"),
+    "update_time_step_factor_0.1": knob("update time step factor", "0.1", "update time step factor"),
+    "update_time_step_factor_0.3": knob("update time step factor", "0.3", "update time step factor"),
+    "mass_scaling_false": knob("mass scaling", "false", "mass scaling"),
+    "relax_window_100": knob("relax window", "100", "relax window"),
+    "tangent_scaled-network": knob("tangent", "scaled-network", "tangent"),
+    "newton_tolerance_5e-3": knob("Newton relative tolerance", "5e-3", "relative tolerance", section="Newton"),
+    "newton_tolerance_3e-2": knob("Newton relative tolerance", "3e-2", "relative tolerance", section="Newton"),
+    "extrapolate_false": knob("extrapolate", "false", "extrapolate", section="Load stepping"),
+    "stagnation_tolerance_0": knob("Newton stagnation tolerance", "0", "stagnation tolerance", section="Newton"),
+    "maximum_iterate_strain_0": knob("Newton maximum iterate strain", "0", "maximum iterate strain", section="Newton"),
     "noise_floor": ("noise floor", "seed 11", {("DEM cells/Packing", "seed"): "11"}),
 }
 
@@ -84,7 +110,13 @@ STUDIES = {
         "problem": "plane-strain biaxial on wet DEM cells compressed to 1 %, dried out and wetted back to w = 1 % "
                    "at held loads, compressed on to 2 %, examples/bvp/biaxial_drying_wetting.prm (8 cells of 200 "
                    "grains, 300 Pa)",
-        "default_text": "inertial number 2.5e-3, relaxation 1e-2 with at most 500 steps",
+        "default_text": "the main job's DEM settings: inertial number 1.25e-3, secant tangent, updates at 0.2 with "
+                        "mass scaling, relaxation 3e-3 over windows of 50, Newton 1e-2, extrapolation; stagnation "
+                        "accepted below 5e-2, iterates bounded at a strain of 0.05",
+        "reference_text": "inertial number 1.25e-3, relaxation to 1e-3 of p (6000 relax steps at most), the example's "
+                          "settings until 44328af otherwise (scaled-network tangent, updates at the preparation's "
+                          "time step, no mass scaling, windows of 100 steps, Newton 5e-3, no extrapolation, no "
+                          "stagnation acceptance or iterate bound)",
         "cases": DRYING_WETTING_CASES,
         "response": ("deviator_stress [Pa]", "deviator q = sigma_1 - sigma_3 [Pa] (compression positive)", "deviator"),
         "abscissa": ("program_time [-]", 1.0, "program time t [-] (compress, dry, wet, compress)"),
@@ -148,7 +180,7 @@ def main():
         row.update({"final_program_time": path[-1][0], "final_response": path[-1][2], "completed": r["completed"],
                     "newton_iterations": r["newton_iterations"], "cell_updates": r["cell_updates"], "path": path})
         results.append(row)
-    data = {"study": study, "problem": spec["problem"], "reference": REFERENCE_TEXT,
+    data = {"study": study, "problem": spec["problem"], "reference": spec.get("reference_text", REFERENCE_TEXT),
             "error_definition": "relative L2 of the %s against the program time t over 100 points of the common "
                                 "range, over the reference's largest value (error); <point>_error and end_error: "
                                 "at the named points (%s) and at the end of the common range, over the same scale%s" % (

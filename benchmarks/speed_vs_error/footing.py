@@ -27,7 +27,7 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from multiscale import command_line, run_cases  # noqa: E402
 from report import curve_errors, curves_panel, fronts_with_floor, pareto_panel, publish, write_png, write_atomic  # noqa: E402
-from skipping import one  # noqa: E402
+from skipping import FOOTING_UNTIL_44328AF, one  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -56,24 +56,50 @@ CASES = {
 }
 
 
-# The footing study's own rows beyond CASES (which the vertical cuts and the unload-reload path
-# share): the main job's switches (examples/bvp/biaxial_wet.prm after 44328af: secant tangent,
-# updates at time-step factor 0.2 with mass scaling, relaxation windows of 50 steps,
-# extrapolation) at the example's inertial number, relaxation and Newton tolerances, and the same
-# at the main job's inertial number.
-MAIN_JOB_SWITCHES = {
+# The footing study's own cases (CASES, which the vertical cuts and the unload-reload path share,
+# are those of the campaigns around the example's settings until 44328af). The example since then
+# has the main job's switches (examples/bvp/biaxial_wet.prm after 44328af: secant tangent, updates
+# at time-step factor 0.2 with mass scaling, relaxation windows of 50 steps) at inertial number
+# 2.5e-3, its own relaxation and Newton tolerances otherwise (the rows 'combined' of
+# speed_vs_error_footing_until_44328af.md chose them; extrapolation, the main job's fifth switch,
+# took 1.4x the Newton iterations here, dry and wet, in the campaign around them, and was left
+# out). The reference keeps its settings.
+FOOTING_REFERENCE = {**FOOTING_UNTIL_44328AF, **REFERENCE}
+# What the example sets since then beyond those settings (the vertical cuts measure them too).
+FOOTING_SETTINGS = {
+    ("DEM cells", "inertial number"): "2.5e-3",
     ("DEM cells", "tangent"): "secant",
     ("DEM cells", "update time step factor"): "0.2",
     ("DEM cells", "mass scaling"): "true",
     ("DEM cells", "relax window"): "50",
-    ("Load stepping", "extrapolate"): "true",
 }
+
+
+def knob(label, value, entry, section="DEM cells", **more):
+    """One case row (knob, value, overrides) that sets one entry (and any `more` of that section)."""
+    return (label, value, {(section, entry): value, **{(section, k.replace("_", " ")): v for k, v in more.items()}})
+
+
 FOOTING_CASES = {
-    **CASES,
-    "combined_main_job": ("combined", "main job's switches", MAIN_JOB_SWITCHES),
-    "combined_main_job_inertial_number_2.5e-3": ("combined", "main job's switches, inertial number 2.5e-3",
-                                                 {**MAIN_JOB_SWITCHES, ("DEM cells", "inertial number"): "2.5e-3"}),
+    "reference": ("reference", "", FOOTING_REFERENCE),
+    "default": ("default", "", {}),
+    "previous_default": ("previous default", "until 44328af", FOOTING_UNTIL_44328AF),
+    "inertial_number_5e-3": knob("inertial number", "5e-3", "inertial number"),
+    "inertial_number_1.25e-3": knob("inertial number", "1.25e-3", "inertial number"),
+    "relax_stress_tolerance_1e-2": knob("relax stress tolerance", "1e-2", "relax stress tolerance"),
+    "relax_stress_tolerance_1e-3": knob("relax stress tolerance", "1e-3", "relax stress tolerance", maximum_relax_steps="3000"),
+    "update_time_step_factor_0.1": knob("update time step factor", "0.1", "update time step factor"),
+    "update_time_step_factor_0.3": knob("update time step factor", "0.3", "update time step factor"),
+    "mass_scaling_false": knob("mass scaling", "false", "mass scaling"),
+    "relax_window_100": knob("relax window", "100", "relax window"),
+    "tangent_scaled-network": knob("tangent", "scaled-network", "tangent"),
+    "extrapolate_true": knob("extrapolate", "true", "extrapolate", section="Load stepping"),
+    "newton_tolerance_8e-2": knob("Newton relative tolerance", "8e-2", "relative tolerance", section="Newton"),
+    "newton_tolerance_2e-2": knob("Newton relative tolerance", "2e-2", "relative tolerance", section="Newton"),
+    "noise_floor": CASES["noise_floor"],
 }
+DEFAULT_TEXT = ("inertial number 2.5e-3, relaxation 3e-3 over windows of 50, secant tangent, updates at 0.2 with "
+                "mass scaling")
 
 
 def loaded(curve):
@@ -105,7 +131,8 @@ def main():
     data = {"problem": "strip footing on %s DEM cells, examples/bvp/footing_dem_%s.prm pushed 2 mm (96 cells of "
                        "150 grains)" % (("wet (w = 1 %)", "wet") if wet else ("dry", "dry")), "wet": wet,
             "reference": "inertial number 1.25e-3, relaxation to 1e-3 of p (6000 relax steps at most), the example's "
-                         "other settings",
+                         "settings until 44328af otherwise (scaled-network tangent, updates at the preparation's time "
+                         "step, no mass scaling, windows of 100 steps, no extrapolation)", "default_text": DEFAULT_TEXT,
             "error_definition": "relative L2 of the footing pressure against the settlement over 100 points of the "
                                 "common range, over the reference's largest pressure (error); peak_error: of the "
                                 "largest pressure; end_error: at the end of the common range",
@@ -136,10 +163,11 @@ def report(data, outdir):
           "Error: " + data["error_definition"] + ". wall_s: one run on one rank, %d runs side by side "
           "(`benchmarks/run.sh speed_vs_error_footing%s`; the runs add up to %.0f s)." % (
               data["jobs"], " --wet" if data.get("wet") else "", data["sum_of_run_wall_s"]), "",
-          "Reference: %.0f s. Default (inertial number 5e-3, relaxation 3e-3): %.1f s, L2 %.4f, %s the strict "
+          "Reference: %.0f s. Default (%s): %.1f s, L2 %.4f, %s the strict "
           "Pareto front, %s the front that ignores differences below the noise floor (L2 %.4f: the default on "
           "another packing library)." % (
-              by["reference"]["wall_s"], by["default"]["wall_s"], by["default"]["error"],
+              by["reference"]["wall_s"], data.get("default_text", "inertial number 5e-3, relaxation 3e-3"),
+              by["default"]["wall_s"], by["default"]["error"],
               "on" if "default" in front else "not on", "on" if "default" in resolved else "not on", floor), "",
           "![pareto](%s.png)" % stem, "",
           "| setting | knob | value | wall_s | L2 error | peak error | end error | cell updates | Newton its | complete | strict front | front above the floor |",

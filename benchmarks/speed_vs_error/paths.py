@@ -25,11 +25,10 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from footing import REFERENCE  # noqa: E402
+from footing import FOOTING_CASES as FOOTING_STUDY_CASES, REFERENCE, knob  # noqa: E402
 from multiscale import command_line, run_cases, run_meniscus  # noqa: E402
 from report import (curve_errors, curves_panel, fronts_with_floor, interpolate, pareto_panel, publish,  # noqa: E402
                     write_png, write_atomic)
-from vertical_cut import CASES as FOOTING_CASES  # noqa: E402  (reference, coarser notches, floor)
 
 import matplotlib  # noqa: E402
 
@@ -37,11 +36,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 REFERENCE_TEXT = "inertial number 1.25e-3, relaxation to 1e-3 of p (6000 relax steps at most), the example's other settings"
-
-
-def knob(name, value, entry, section="DEM cells", **more):
-    """One case row (knob, value, overrides) that sets one entry (and any `more` of that section)."""
-    return (name, value, {(section, entry): value, **{(section, k.replace("_", " ")): v for k, v in more.items()}})
 
 
 # The drying-wetting example's settings until 44328af: inertial number 2.5e-3 (5e-3 until the
@@ -95,8 +89,15 @@ STUDIES = {
         "problem": "strip footing on dry DEM cells along a load-unload-reload path, "
                    "examples/bvp/footing_dem_unload_reload.prm (96 cells of 150 grains; 2.5 mm, back to 1.75 mm, "
                    "on to 4.25 mm)",
-        "default_text": "inertial number 5e-3, relaxation 3e-3",
-        "cases": FOOTING_CASES,
+        "default_text": "inertial number 2.5e-3, relaxation 3e-3 over windows of 50, secant tangent, updates at 0.2 "
+                        "with mass scaling",
+        "reference_text": "inertial number 1.25e-3, relaxation to 1e-3 of p (6000 relax steps at most), the example's "
+                          "settings until 44328af otherwise (scaled-network tangent, updates at the preparation's "
+                          "time step, no mass scaling, windows of 100 steps)",
+        # the monotonic footing's cases, around the settings the example shares with it since
+        # 44328af (the reference and the former default at the settings before; the campaign around
+        # those is speed_vs_error_unload_reload_until_44328af.md)
+        "cases": FOOTING_STUDY_CASES,
         "response": ("footing_pressure [Pa]", "footing pressure [Pa] (compression positive)", "footing pressure"),
         "abscissa": ("settlement [m]", 1e3, "settlement [mm]"),
         "loaded": "settlement [m]",  # the rows where this is > 0 (the first unit of t holds the layer)

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Speed against error of step skipping (DEM cells 'skip strain tolerance', issue 7) on the
-problem it is for: a strip footing on DEM cells (examples/bvp/footing_dem_dry.prm, 96 cells of
-150 grains, pushed 2 mm here instead of 5 mm to keep each run near a minute and a half), where
+problem it is for: a strip footing on DEM cells (examples/bvp/footing_dem_dry.prm at its settings
+until 44328af, FOOTING_UNTIL_44328AF, 96 cells of 150 grains, pushed 2 mm here instead of 5 mm to keep each run near a minute and a half), where
 the strain is concentrated under the footing and the points away from it move little.
 
 Skipping is an approximation of running the DEM, so its error is measured against the same
@@ -28,6 +28,17 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 BASE = "examples/bvp/footing_dem_dry.prm"
 COMMON = {("Footing", "final settlement"): "0.002"}
+# The DEM footing's settings until 44328af (inertial number 5e-3, the scaled-network tangent, the
+# updates at the preparation's time step, no mass scaling, relaxation windows of 100 steps, no
+# extrapolation). This study ran at them and keeps them; footing.py measures the example's own.
+FOOTING_UNTIL_44328AF = {
+    ("DEM cells", "inertial number"): "5e-3",
+    ("DEM cells", "tangent"): "scaled-network",
+    ("DEM cells", "update time step factor"): "0",
+    ("DEM cells", "mass scaling"): "false",
+    ("DEM cells", "relax window"): "100",
+    ("Load stepping", "extrapolate"): "false",
+}
 
 
 def skip(strain, error, steps="4"):
@@ -75,7 +86,7 @@ def one(meniscus, work, name, overrides):
 def main():
     meniscus, outdir, jobs, work = command_line("skipping")
     t0 = time.time()
-    done = run_cases(jobs, one, *[(n, meniscus, work, n, c[2]) for n, c in CASES.items()])
+    done = run_cases(jobs, one, *[(n, meniscus, work, n, {**FOOTING_UNTIL_44328AF, **c[2]}) for n, c in CASES.items()])
     ref = done["off"]
     loaded = [(s, p) for s, p in ref["curve"] if s > 0]
     scale = max(p for _, p in loaded)

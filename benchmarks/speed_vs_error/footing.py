@@ -80,22 +80,32 @@ def knob(label, value, entry, section="DEM cells", **more):
     return (label, value, {(section, entry): value, **{(section, k.replace("_", " ")): v for k, v in more.items()}})
 
 
+def around_main_job_switches(inertial_numbers, newton_tolerances, extrapolate, **fine_relaxation):
+    """The cases of a sweep around the main job's DEM switches (secant tangent, updates at 0.2 with
+    mass scaling, relaxation windows of 50): the inertial number and the relaxation tolerance one
+    notch each way (the finer relaxation with `fine_relaxation`'s entries too), the updates' time
+    step either way, each switch back, extrapolation set to `extrapolate`, the Newton tolerance
+    either way."""
+    return {
+        **{"inertial_number_" + v: knob("inertial number", v, "inertial number") for v in inertial_numbers},
+        "relax_stress_tolerance_1e-2": knob("relax stress tolerance", "1e-2", "relax stress tolerance"),
+        "relax_stress_tolerance_1e-3": knob("relax stress tolerance", "1e-3", "relax stress tolerance", **fine_relaxation),
+        "update_time_step_factor_0.1": knob("update time step factor", "0.1", "update time step factor"),
+        "update_time_step_factor_0.3": knob("update time step factor", "0.3", "update time step factor"),
+        "mass_scaling_false": knob("mass scaling", "false", "mass scaling"),
+        "relax_window_100": knob("relax window", "100", "relax window"),
+        "tangent_scaled-network": knob("tangent", "scaled-network", "tangent"),
+        "extrapolate_" + extrapolate: knob("extrapolate", extrapolate, "extrapolate", section="Load stepping"),
+        **{"newton_tolerance_" + v: knob("Newton relative tolerance", v, "relative tolerance", section="Newton")
+           for v in newton_tolerances},
+    }
+
+
 FOOTING_CASES = {
     "reference": ("reference", "", FOOTING_REFERENCE),
     "default": ("default", "", {}),
     "previous_default": ("previous default", "until 44328af", FOOTING_UNTIL_44328AF),
-    "inertial_number_5e-3": knob("inertial number", "5e-3", "inertial number"),
-    "inertial_number_1.25e-3": knob("inertial number", "1.25e-3", "inertial number"),
-    "relax_stress_tolerance_1e-2": knob("relax stress tolerance", "1e-2", "relax stress tolerance"),
-    "relax_stress_tolerance_1e-3": knob("relax stress tolerance", "1e-3", "relax stress tolerance", maximum_relax_steps="3000"),
-    "update_time_step_factor_0.1": knob("update time step factor", "0.1", "update time step factor"),
-    "update_time_step_factor_0.3": knob("update time step factor", "0.3", "update time step factor"),
-    "mass_scaling_false": knob("mass scaling", "false", "mass scaling"),
-    "relax_window_100": knob("relax window", "100", "relax window"),
-    "tangent_scaled-network": knob("tangent", "scaled-network", "tangent"),
-    "extrapolate_true": knob("extrapolate", "true", "extrapolate", section="Load stepping"),
-    "newton_tolerance_8e-2": knob("Newton relative tolerance", "8e-2", "relative tolerance", section="Newton"),
-    "newton_tolerance_2e-2": knob("Newton relative tolerance", "2e-2", "relative tolerance", section="Newton"),
+    **around_main_job_switches(("5e-3", "1.25e-3"), ("8e-2", "2e-2"), "true", maximum_relax_steps="3000"),
     "noise_floor": CASES["noise_floor"],
 }
 DEFAULT_TEXT = ("inertial number 2.5e-3, relaxation 3e-3 over windows of 50, secant tangent, updates at 0.2 with "

@@ -25,7 +25,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from footing import FOOTING_CASES as FOOTING_STUDY_CASES, REFERENCE, knob  # noqa: E402
+from footing import FOOTING_CASES as FOOTING_STUDY_CASES, REFERENCE, around_main_job_switches, knob  # noqa: E402
 from multiscale import command_line, run_cases, run_meniscus  # noqa: E402
 from report import (curve_errors, curves_panel, fronts_with_floor, interpolate, pareto_panel, publish,  # noqa: E402
                     write_png, write_atomic)
@@ -65,18 +65,7 @@ DRYING_WETTING_CASES = {
     "reference": ("reference", "", DRYING_WETTING_REFERENCE),
     "default": ("default", "", {}),
     "previous_default": ("previous default", "until 44328af", DRYING_WETTING_UNTIL_44328AF),
-    "inertial_number_2.5e-3": knob("inertial number", "2.5e-3", "inertial number"),
-    "inertial_number_6.25e-4": knob("inertial number", "6.25e-4", "inertial number"),
-    "relax_stress_tolerance_1e-2": knob("relax stress tolerance", "1e-2", "relax stress tolerance"),
-    "relax_stress_tolerance_1e-3": knob("relax stress tolerance", "1e-3", "relax stress tolerance"),
-    "update_time_step_factor_0.1": knob("update time step factor", "0.1", "update time step factor"),
-    "update_time_step_factor_0.3": knob("update time step factor", "0.3", "update time step factor"),
-    "mass_scaling_false": knob("mass scaling", "false", "mass scaling"),
-    "relax_window_100": knob("relax window", "100", "relax window"),
-    "tangent_scaled-network": knob("tangent", "scaled-network", "tangent"),
-    "newton_tolerance_5e-3": knob("Newton relative tolerance", "5e-3", "relative tolerance", section="Newton"),
-    "newton_tolerance_3e-2": knob("Newton relative tolerance", "3e-2", "relative tolerance", section="Newton"),
-    "extrapolate_false": knob("extrapolate", "false", "extrapolate", section="Load stepping"),
+    **around_main_job_switches(("2.5e-3", "6.25e-4"), ("5e-3", "3e-2"), "false"),
     "stagnation_tolerance_0": knob("Newton stagnation tolerance", "0", "stagnation tolerance", section="Newton"),
     "maximum_iterate_strain_0": knob("Newton maximum iterate strain", "0", "maximum iterate strain", section="Newton"),
     "noise_floor": ("noise floor", "seed 11", {("DEM cells/Packing", "seed"): "11"}),

@@ -26,7 +26,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from footing import CASES as FOOTING_CASES, FOOTING_SETTINGS  # noqa: E402
+from footing import CASES as FOOTING_CASES, FOOTING_SETTINGS, knob  # noqa: E402
 from multiscale import command_line, run_cases, run_meniscus  # noqa: E402
 from report import curve_errors, curves_panel, fronts_with_floor, pareto_panel, publish, write_png, write_atomic  # noqa: E402
 
@@ -42,8 +42,9 @@ CASES = {name: FOOTING_CASES[name] for name in ("reference", "default", "inertia
                                                 "relax_stress_tolerance_1e-2", "update_time_step_factor_0.3",
                                                 "noise_floor")}
 # the DEM footing's settings since 44328af (footing_dem_dry.prm) on the cuts, whose own are the
-# footing's until then
-CUT_CASES = {**CASES, "combined_footing_settings": ("combined", "the footing's settings", FOOTING_SETTINGS)}
+# footing's until then, and the one of them that halves the Newton iterations, alone
+CUT_CASES = {**CASES, "combined_footing_settings": ("combined", "the footing's settings", FOOTING_SETTINGS),
+             "tangent_secant": knob("tangent", "secant", "tangent")}
 
 
 def one(meniscus, work, name, overrides, base):
@@ -68,10 +69,10 @@ def main():
     done = run_cases(jobs, one, *[(n, meniscus, work, variant + "_" + n, c[2], base) for n, c in CUT_CASES.items()])
     ref = done["reference"]
     results = []
-    for name, (knob, value, _) in CUT_CASES.items():
+    for name, (knob_, value, _) in CUT_CASES.items():
         r = done[name]
         face_l2, _, _ = curve_errors(r["curve"], ref["curve"])
-        results.append({"name": name, "knob": knob, "value": value, "wall_s": r["wall_s"],
+        results.append({"name": name, "knob": knob_, "value": value, "wall_s": r["wall_s"],
                         "error": abs(r["collapse_load"] - ref["collapse_load"]) / ref["collapse_load"],
                         "collapse_load": r["collapse_load"], "face_error": face_l2, "stop_reason": r["stop_reason"],
                         "newton_iterations": r["newton_iterations"], "cell_updates": r["cell_updates"],

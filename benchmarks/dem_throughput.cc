@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "benchmarks/output_argument.h"
+#include "benchmarks/throughput_scene.h"
 #include "dem/program.h"
 
 using namespace meniscus;
@@ -33,25 +34,6 @@ using namespace meniscus::dem;
 
 namespace
 {
-PeriodicCell prepared(std::size_t n)
-{
-  PeriodicCell c;
-  c.material.normal_stiffness = 1e4;
-  c.material.damping_ratio    = law::damping_ratio_from_restitution(0.5);
-  PrepareSpec spec;
-  spec.n_grains        = n;
-  spec.seed            = 2026;
-  spec.target_pressure = 1e3;
-  spec.friction        = 0.0;
-  RelaxCriterion relax;
-  relax.ufr_tolerance = 0.05;
-  run_preparation(c, spec, 0.7, relax);
-  c.material.friction = 0.4;
-  c.local_damping     = 0.0; // the preparation's numerical damping is not part of the scene
-  c.L.setZero();
-  return c;
-}
-
 struct Figures
 {
   double particle_steps_per_s, contacts_per_grain, bridges_per_grain, search_s, forces_s, integration_s, wall_s,
@@ -66,29 +48,6 @@ double cpu_seconds()
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-/// The scene of one variant, warmed up by 2000 steps of shear (the state every timed run
-/// starts from).
-PeriodicCell warmed_up(PeriodicCell c, bool wet)
-{
-  if (wet)
-    {
-      c.material.tangential_law       = TangentialLaw::viscous_coulomb;
-      c.material.tangential_viscosity = 0.08;
-      check_viscous_time_step(c.material, c.dt, c.grains.min_mass(), c.dt / c.critical_time_step());
-      c.set_water_content(0.01);
-    }
-  else
-    {
-      c.material.tangential_law       = TangentialLaw::cundall_strack;
-      c.material.tangential_stiffness = 2.0 / 7.0 * c.material.normal_stiffness;
-    }
-  c.L.setZero();
-  c.L(0, 1) = 1.0;
-  c.compute_stiffness = false; // strain-driven: no servo needs it
-  c.run(2000);
-  return c;
 }
 
 constexpr int timed_steps = 10000;
@@ -215,12 +174,12 @@ int main(int argc, char **argv)
   for (std::size_t n : sizes)
     {
       const auto t0 = std::chrono::steady_clock::now();
-      const PeriodicCell base = prepared(n);
+      const PeriodicCell base = bench::prepared_scene(n);
       const double prep = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::printf("# prepared %zu grains in %.1f s: p = %.0f Pa, solid fraction %.3f\n", n, prep,
                   mean_pressure(base.stress()), base.solid_fraction());
       for (bool wet : {false, true})
-        scenes.push_back({n, wet, warmed_up(base, wet), {}, {}});
+        scenes.push_back({n, wet, bench::warmed_up_scene(base, wet), {}, {}});
     }
   for (int round = 0; round < rounds; ++round)
     for (std::size_t k = 0; k < scenes.size(); ++k)

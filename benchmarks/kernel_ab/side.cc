@@ -1,7 +1,9 @@
 // One side of the in-process A/B of the DEM kernel (see run.sh): the throughput benchmark's
 // scene (benchmarks/dem_throughput.cc), built once per source tree under its own namespace
 // (-Dmeniscus=mA or mB) and exposed through C functions named by SIDE.
-#include "dem/program.h"
+// The working tree's scene header, by a path relative to this file: its own #include of
+// dem/program.h then finds the side's dem/ through -I.
+#include "../throughput_scene.h"
 
 using namespace meniscus;
 using namespace meniscus::dem;
@@ -16,34 +18,7 @@ PeriodicCell *warm = nullptr, *current = nullptr;
 
 extern "C" void MENISCUS_AB_CAT(setup_, SIDE)(int n, int wet)
 {
-  PeriodicCell c;
-  c.material.normal_stiffness = 1e4;
-  c.material.damping_ratio    = law::damping_ratio_from_restitution(0.5);
-  PrepareSpec spec;
-  spec.n_grains        = n;
-  spec.seed            = 2026;
-  spec.target_pressure = 1e3;
-  spec.friction        = 0.0;
-  RelaxCriterion relax;
-  relax.ufr_tolerance = 0.05;
-  run_preparation(c, spec, 0.7, relax);
-  c.material.friction = 0.4;
-  c.local_damping     = 0.0;
-  if (wet)
-    {
-      c.material.tangential_law       = TangentialLaw::viscous_coulomb;
-      c.material.tangential_viscosity = 0.08;
-      c.set_water_content(0.01);
-    }
-  else
-    {
-      c.material.tangential_law       = TangentialLaw::cundall_strack;
-      c.material.tangential_stiffness = 2.0 / 7.0 * c.material.normal_stiffness;
-    }
-  c.L.setZero();
-  c.L(0, 1)           = 1.0;
-  c.compute_stiffness = false;
-  c.run(2000);
+  const PeriodicCell c = bench::warmed_up_scene(bench::prepared_scene(n), wet != 0);
   warm    = new PeriodicCell(c);
   current = new PeriodicCell(c);
 }

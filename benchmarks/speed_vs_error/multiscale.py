@@ -150,7 +150,9 @@ def setting(knob, value):
         return step(value)
     if knob == "skip_strain_tolerance":
         return {("DEM cells", "skip strain tolerance"): value, ("DEM cells", "skip error tolerance"): "1e-2"}
-    return {ENTRY[knob]: value.removeprefix("seed_")}
+    if knob == "noise_floor":  # shown as seed_11, set as the seed 11
+        return {ENTRY[knob]: value.removeprefix("seed_")}
+    return {ENTRY[knob]: value}
 
 
 # knob -> the values swept from the default (each the other side of the default's value, or both)

@@ -26,11 +26,15 @@
 #include <vector>
 
 #include "benchmarks/output_argument.h"
+#include "benchmarks/timing.h"
 #include "benchmarks/throughput_scene.h"
 #include "dem/program.h"
 
 using namespace meniscus;
 using namespace meniscus::dem;
+using bench::cpu_seconds;
+using bench::median;
+using bench::quantile;
 
 namespace
 {
@@ -40,15 +44,6 @@ struct Figures
     cpu_s;
   std::vector<double> runs; ///< particle-steps/s of each repetition
 };
-
-// Processor time of this process [s]: the machines are shared, and wall time then measures
-// the neighbours' load as much as ours. The figure of merit uses it; wall time is reported too.
-double cpu_seconds()
-{
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 constexpr int timed_steps = 10000;
 
@@ -80,19 +75,6 @@ double timed_run(const PeriodicCell &warm, Figures *fig)
               c.times.integration, wall, cpu, {}};
     }
   return timed_steps * n / cpu;
-}
-
-double median(std::vector<double> v)
-{
-  std::sort(v.begin(), v.end());
-  const std::size_t m = v.size() / 2;
-  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
-
-double quantile(std::vector<double> v, double q)
-{
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * (v.size() - 1) + 0.5)];
 }
 
 /// Median and 10-90 % range of ratios of interleaved chunk pairs, as one JSON record.

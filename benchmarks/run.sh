@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The one entry point for every benchmark:  benchmarks/run.sh NAME [args]
 #   dem_throughput   particle-steps/s of the periodic cell, dry and wet, 1000 and 8000 grains
+#   lammps_compare   the dry throughput scene in Meniscus and in LAMMPS (gran/hooke/history), same packing,
+#                    Meniscus built for this CPU and for generic x86-64
 #   kernel_ab REV [N] [dry|wet] [CHUNKS]  dem/ at REV against the working tree, in one process
 #   viscous_limit    the stability of eq. 2's viscous friction against the time step (the limit's figures)
 #   relaxation       ways of relaxing one biaxial_512 cell after an increment: DEM steps against the curve
@@ -34,6 +36,17 @@ mkdir -p benchmarks/results
 case "$name" in
   dem_throughput) build/bin/bench_dem_throughput benchmarks/results/dem_throughput.json "$@" ;;
   kernel_ab) benchmarks/kernel_ab/run.sh "$@" ;;
+  lammps_compare)
+    # Debian's LAMMPS (the package lammps) is needed by this benchmark alone
+    if ! command -v "${LMP:-lmp}" >/dev/null; then
+      [ "$(id -u)" -eq 0 ] || { echo "lammps_compare: LAMMPS missing; install it with: sudo apt-get install lammps" >&2; exit 1; }
+      DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends lammps >/dev/null
+    fi
+    build/bin/bench_lammps_compare benchmarks/results/lammps_compare.json "$@"
+    # again with dem/ built for generic x86-64, as Debian builds LAMMPS: what the vector width is worth
+    cmake -S . -B build-generic -DCMAKE_BUILD_TYPE=Release -DMENISCUS_NATIVE=OFF -DMENISCUS_WITH_DEALII=OFF \
+      > /dev/null && cmake --build build-generic -j "$(nproc)" --target bench_lammps_compare > /dev/null
+    build-generic/bin/bench_lammps_compare benchmarks/results/lammps_compare_generic.json "$@" ;;
   viscous_limit) build/bin/bench_viscous_limit benchmarks/results/viscous_limit.json ;;
   relaxation) build/bin/bench_relaxation benchmarks/results/relaxation.json ;;
   seed_table1) q=""; for a in "$@"; do [ "$a" = --quick ] && q=_quick; done; build/bin/bench_seed_table1 results/seed_table1$q "$@" && /usr/bin/python3 benchmarks/seed_table1/plot_table1.py results/seed_table1$q benchmarks/results seed_table1$q ;;

@@ -24,6 +24,7 @@
 #   biaxial_512_surrogate      that, with the cohesive-frictional surrogate (surrogate yield ratio 0.7)
 #   biaxial_512_trust_region   that, with the noise-floor bound at 0.25 and a trust region on the iterates
 #   biaxial_512_trust_region_surrogate   that, with the surrogate of biaxial_512_surrogate (fastest)
+#   biaxial_512_update_dt      that, with the updates at twice the time step (stops at 9.2 % here)
 #   biaxial_512_ranks   its first load steps on 1 and on 2 ranks: parallel efficiency, time shares
 # Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
 set -euo pipefail
@@ -53,7 +54,7 @@ case "$name" in
   speed_vs_error) build/bin/bench_speed_vs_error benchmarks/results/speed_vs_error.json "$@" &&
     /usr/bin/python3 benchmarks/speed_vs_error/report.py benchmarks/results/speed_vs_error.json benchmarks/results ;;
   fem_scaling) mpiexec --allow-run-as-root --oversubscribe -np 2 build/bin/bench_fem_scaling "$@" ;;
-  biaxial_512|biaxial_512_mass_scaling|biaxial_512_surrogate|biaxial_512_trust_region|biaxial_512_trust_region_surrogate)
+  biaxial_512|biaxial_512_mass_scaling|biaxial_512_surrogate|biaxial_512_trust_region|biaxial_512_trust_region_surrogate|biaxial_512_update_dt)
     # one real run on 2 ranks; every figure of the JSON comes from its summary.json and history.csv
     # BIAXIAL_512_WALL_LIMIT=S: stop cleanly after the first load step ending after S seconds
     # (the JSON then says completed = false and how far it got)

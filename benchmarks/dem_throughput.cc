@@ -127,19 +127,8 @@ int main(int argc, char **argv)
   if (!bench::output_argument_ok(argv[0], argc > 1 ? argv[1] : nullptr, "OUT.json [sizes...]"))
     return 2;
   std::vector<std::size_t> sizes;
-  for (int k = 2; k < argc; ++k)
-    {
-      char *end = nullptr;
-      const unsigned long n = std::strtoul(argv[k], &end, 10);
-      if (end == argv[k] || *end != '\0' || n < 2)
-        {
-          std::fprintf(stderr, "%s: size '%s' is not allowed: a number of grains >= 2\n", argv[0], argv[k]);
-          return 2;
-        }
-      sizes.push_back(n);
-    }
-  if (sizes.empty())
-    sizes = {1000, 8000};
+  if (!bench::size_arguments(argc, argv, 2, {1000, 8000}, sizes))
+    return 2;
   constexpr int rounds = 5;
   // Every scene is prepared and warmed up first; the timed runs then go in rounds, each
   // round timing every scene once, in alternating order. The comparison of sizes is a ratio

@@ -1,8 +1,10 @@
-// The output argument of the benchmark programs.
+// The command-line arguments shared by the benchmark programs: the output, and grain counts.
 #pragma once
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <vector>
 
 namespace meniscus::bench
 {
@@ -15,5 +17,27 @@ inline bool output_argument_ok(const char *program, const char *arg, const char 
   std::fprintf(stderr, "%s: the first argument must name the output, not '%s'\nusage: %s %s\n", program,
                arg ? arg : "", program, usage);
   return false;
+}
+
+/// The grain counts given as argv[first], argv[first + 1], ..., each a whole number >= 2, or
+/// `fallback` when none is given. False (with a message naming the argument) on a bad one.
+inline bool size_arguments(int argc, char **argv, int first, const std::vector<std::size_t> &fallback,
+                           std::vector<std::size_t> &sizes)
+{
+  sizes.clear();
+  for (int k = first; k < argc; ++k)
+    {
+      char *end = nullptr;
+      const unsigned long n = std::strtoul(argv[k], &end, 10);
+      if (end == argv[k] || *end != '\0' || n < 2)
+        {
+          std::fprintf(stderr, "%s: size '%s' is not allowed: a number of grains >= 2\n", argv[0], argv[k]);
+          return false;
+        }
+      sizes.push_back(n);
+    }
+  if (sizes.empty())
+    sizes = fallback;
+  return true;
 }
 } // namespace meniscus::bench

@@ -20,6 +20,7 @@
 // Usage: bench_lammps_compare OUT.json [sizes...]   (default 1000 8000; LAMMPS binary: $LMP or
 // 'lmp' on the PATH, Debian package lammps)
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -126,9 +127,10 @@ LammpsRun run_lammps(const std::string &lmp, const std::string &dir, const std::
   const std::string log = dir + "/log_" + std::to_string(c.grains.size()) + "_" + std::to_string(round) + ".lammps";
   std::ostringstream cmd;
   cmd.precision(17);
-  cmd << lmp << " -in " << MENISCUS_LAMMPS_INPUT << " -log " << log << " -screen none -var data " << data
-      << " -var kn " << c.material.normal_stiffness << " -var gamman " << gamma_n << " -var dt " << c.dt
-      << " -var skin " << skin << " > " << dir << "/stdout.txt 2>&1";
+  // Paths in single quotes: the source tree may sit under a directory with spaces.
+  cmd << '\'' << lmp << "' -in '" << MENISCUS_LAMMPS_INPUT << "' -log '" << log << "' -screen none -var data '" << data
+      << "' -var kn " << c.material.normal_stiffness << " -var gamman " << gamma_n << " -var dt " << c.dt
+      << " -var skin " << skin << " > '" << dir << "/stdout.txt' 2>&1";
   if (std::system(cmd.str().c_str()) != 0)
     throw RunError("LAMMPS failed: '" + cmd.str() + "' (log '" + log + "')");
   return parse_log(log, c.grains.size());
@@ -164,19 +166,8 @@ int main(int argc, char **argv)
   if (!bench::output_argument_ok(argv[0], argc > 1 ? argv[1] : nullptr, "OUT.json [sizes...]"))
     return 2;
   std::vector<std::size_t> sizes;
-  for (int k = 2; k < argc; ++k)
-    {
-      char *end = nullptr;
-      const unsigned long n = std::strtoul(argv[k], &end, 10);
-      if (end == argv[k] || *end != '\0' || n < 2)
-        {
-          std::fprintf(stderr, "%s: size '%s' is not allowed: a number of grains >= 2\n", argv[0], argv[k]);
-          return 2;
-        }
-      sizes.push_back(n);
-    }
-  if (sizes.empty())
-    sizes = {1000, 8000};
+  if (!bench::size_arguments(argc, argv, 2, {1000, 8000}, sizes))
+    return 2;
   const char *lmp_env = std::getenv("LMP");
   const std::string lmp = lmp_env && *lmp_env ? lmp_env : "lmp";
   // Debian's LAMMPS is an MPI program; Open MPI refuses to start as root without these.

@@ -11,7 +11,8 @@
 //   - LAMMPS's dashpot is m_eff gamma_n v_n with one gamma_n for every pair; it is set to the
 //     value that gives e = 0.5 for two grains of the mean mass (Meniscus gives e = 0.5 to every
 //     pair). Which pairs touch, hence the work per step, is the same to within the packing's
-//     evolution (the contacts per grain of both runs are printed).
+//     evolution (the contacts per grain of both runs are printed). Both clamp the normal force
+//     at zero (LAMMPS's limit_damping).
 //   - Debian builds LAMMPS for generic x86-64 (SSE2); Meniscus is built with -march=native.
 //     That is what a user of either gets from Debian: the comparison is of what runs here.
 // Timing: wall time of the 10000 timed steps for both (LAMMPS's 'Loop time'; it has no
@@ -186,6 +187,8 @@ int main(int argc, char **argv)
       for (std::size_t n : sizes)
         {
           Scene sc{n, bench::prepared_scene(n), dir + "/scene_" + std::to_string(n) + ".data", 0.0, 0.0, {}, {}};
+          // LAMMPS starts from the prepared packing and warms up by its own 2000 steps, as
+          // Meniscus does below.
           write_data_file(sc.warm, sc.data);
           const Grains &g = sc.warm.grains;
           const double  m_mean = std::accumulate(g.m.begin(), g.m.end(), 0.0) / g.size();
@@ -264,9 +267,9 @@ int main(int argc, char **argv)
       out.set("timing", "particle-steps/s = N * 10000 / wall time of the 10000 timed steps (LAMMPS: its Loop "
                         "time), median over " + std::to_string(rounds) + " rounds; ratio = Meniscus over LAMMPS "
                         "within a round, median over the rounds");
-      out.set("differences", "LAMMPS: one gamma_n for all pairs (e = 0.5 for two grains of the mean mass), "
-                             "dashpot not clamped in tension; Debian's LAMMPS built for generic x86-64, Meniscus "
-                             "with -march=native");
+      out.set("differences", "LAMMPS: one gamma_n for all pairs (e = 0.5 for two grains of the mean mass); "
+                             "Debian's LAMMPS built for generic x86-64, Meniscus as built (-march=native unless "
+                             "MENISCUS_NATIVE=OFF)");
       out.set("results", rows);
       io::write_file_atomically(argv[1], out.str() + "\n");
       std::printf("wrote %s\n", argv[1]);

@@ -361,7 +361,9 @@ void PeriodicCell::compute_forces()
   PairBatch B;
 
   // Both passes run on one chunk of the list before the next: pass 2 then finds the chunk's
-  // pair records still in L1 (the list of an 8000-grain wet cell is several MB).
+  // pair records still in L1 (the list of an 8000-grain wet cell is several MB). Chunks of 256
+  // and 4096 list pairs took 1.029x and 1.023x the time per step at 8000 grains, dry (in-process
+  // A/B, 2026-12-21, Zen 5).
   constexpr std::size_t chunk = 1024;
   active_.resize(chunk);
   // Branch vectors and radii of the chunk's interacting pairs, as pass 1 computed them: pass 2

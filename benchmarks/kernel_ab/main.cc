@@ -6,8 +6,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <vector>
+
+#include "../timing.h"
 
 extern "C"
 {
@@ -21,12 +22,7 @@ extern "C"
   double check_B();
 }
 
-static double cpu_seconds()
-{
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
+using meniscus::bench::cpu_seconds;
 
 int main(int argc, char **argv)
 {

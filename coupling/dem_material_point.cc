@@ -15,6 +15,18 @@ DemUpdateStats &dem_update_stats()
   return stats;
 }
 
+namespace
+{
+/// Adds to the process's DemUpdateStats from any thread.
+template <class Record>
+void record(Record &&add)
+{
+  DemUpdateStats &stats = dem_update_stats();
+  const std::lock_guard<std::mutex> lock(stats.mutex);
+  add(stats);
+}
+} // namespace
+
 dem::Mat3 to_eigen(const fem::Tensor<2, 3> &t)
 {
   dem::Mat3 m;
@@ -83,6 +95,7 @@ DemMaterialPoint::DemMaterialPoint(std::shared_ptr<const DemPointSettings> setti
                                    std::function<double(double)> water_content_at)
   : settings_(std::move(settings)), water_content_at_(std::move(water_content_at)), committed_(std::move(cell))
 {
+  set_time(0.0);
   // The committed response describes the state as given: its stress and network tangent.
   committed_response_.stress  = symmetric_part(committed_.stress());
   committed_response_.tangent = dem::network_stiffness(committed_);
@@ -148,11 +161,18 @@ void DemMaterialPoint::set_trial_without_dem(const dem::HomogenizedResponse &res
   trial_time_         = time_;
 }
 
+void DemMaterialPoint::set_time(double t)
+{
+  time_ = t;
+  if (water_content_at_)
+    water_at_time_ = water_content_at_(t);
+}
+
 double DemMaterialPoint::target_water_content() const
 {
   if (!water_content_at_)
     return committed_.water.content;
-  const double w = water_content_at_(time_);
+  const double w = water_at_time_;
   if (!(w >= 0.0 && w <= 1.0))
     throw dem::InputError("subsection 'DEM cells': water content evaluates to " + std::to_string(w) +
                           " at a Gauss point at pseudo-time t = " + std::to_string(time_) +
@@ -184,7 +204,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       if (same_as_trial)
         {
           ++n_reused_;
-          ++dem_update_stats().reused;
+          record([](DemUpdateStats &st) { ++st.reused; });
           return answer();
         }
       if (h.isZero(0.0) && !water_changes)
@@ -192,7 +212,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
           set_trial_without_dem(committed_response_, committed_alpha_, h, true, false);
           trial_wall_ = 0.0;
           ++n_reused_;
-          ++dem_update_stats().reused;
+          record([](DemUpdateStats &st) { ++st.reused; });
           return answer();
         }
     }
@@ -202,7 +222,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       // Back to the increment of the last DEM answer (a re-check after tangent answers).
       set_trial_without_dem(exact_response_, exact_alpha_, h, false, false);
       ++n_reused_;
-      ++dem_update_stats().reused;
+      record([](DemUpdateStats &st) { ++st.reused; });
       return answer();
     }
   const dem::Mat3 G = from_cell(h);
@@ -220,9 +240,11 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       set_trial_without_dem(r, committed_alpha_, h, false, false);
       trial_skipped_ = true;
       trial_wall_    = 0.0;
-      ++dem_update_stats().skipping_answers;
-      if (surrogate_gate)
-        ++dem_update_stats().surrogate_answers;
+      record([&](DemUpdateStats &st) {
+        ++st.skipping_answers;
+        if (surrogate_gate)
+          ++st.surrogate_answers;
+      });
       return answer();
     }
   if (settings_->tangent_answer_tolerance > 0.0 && !exact_only_ && exact_is_current &&
@@ -233,7 +255,7 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       r.steps  = 0;
       set_trial_without_dem(r, exact_alpha_, h, false, true);
       ++n_tangent_answers_;
-      ++dem_update_stats().tangent_answers;
+      record([](DemUpdateStats &st) { ++st.tangent_answers; });
       return answer();
     }
 
@@ -317,11 +339,13 @@ fem::MaterialResponse DemMaterialPoint::update(const fem::Tensor<2, 3> &H)
       exact_time_     = time_;
       exact_ok_       = true;
     }
-  dem_update_stats().wall_s.push_back(trial_wall_);
-  dem_update_stats().steps.push_back(static_cast<double>(trial_response_.steps));
-  dem_update_stats().relax_steps.push_back(static_cast<double>(trial_response_.relax_steps));
-  dem_update_stats().unrelaxed += trial_response_.relaxed ? 0 : 1;
-  dem_update_stats().largest_cell_grains = std::max(dem_update_stats().largest_cell_grains, trial_.grains.size());
+  record([this](DemUpdateStats &st) {
+    st.wall_s.push_back(trial_wall_);
+    st.steps.push_back(static_cast<double>(trial_response_.steps));
+    st.relax_steps.push_back(static_cast<double>(trial_response_.relax_steps));
+    st.unrelaxed += trial_response_.relaxed ? 0 : 1;
+    st.largest_cell_grains = std::max(st.largest_cell_grains, trial_.grains.size());
+  });
   return answer();
 }
 

@@ -10,6 +10,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <mutex>
 
 #include "dem/homogenization.h"
 #include "fem/material_point.h"
@@ -115,7 +116,9 @@ public:
   /// Only the in-step tangent answers; a skipped step (see DemPointSettings) is committed.
   bool approximate() const override { return trial_ok_ && trial_approximate_; }
   void set_exact(bool exact) override { exact_only_ = exact; }
-  void set_time(double t) override { time_ = t; }
+  /// Also evaluates the water content at t here: update() may run on several threads, and
+  /// the water function (a parsed expression with its own time) is shared by all points.
+  void set_time(double t) override;
   std::vector<std::string> field_names() const override;
   std::vector<double> field_values() const override;
   std::unique_ptr<fem::MaterialPoint> clone() const override;
@@ -164,6 +167,8 @@ private:
   std::shared_ptr<const DemPointSettings> settings_;
   std::function<double(double)> water_content_at_;
   double                    time_ = 0.0;
+  /// water_content_at_(time_), evaluated by set_time() (and at t = 0 by the constructor) [-].
+  double                    water_at_time_ = 0.0;
   /// Pseudo-times of the trial answer and of the exact answer: an answer is reused only at its
   /// own time (the water content may differ at another).
   double                    trial_time_ = 0.0, exact_time_ = 0.0;
@@ -211,10 +216,12 @@ private:
   double                    n_dem_runs_ = 0, n_reused_ = 0, n_tangent_answers_ = 0, n_skipped_steps_ = 0;
 };
 
-/// Cost record of every DEM update on this process (serial per rank): wall time [s] and DEM
-/// steps of each update() call, for the summary's cost figures.
+/// Cost record of every DEM update on this process: wall time [s] and DEM steps of each
+/// update() call, for the summary's cost figures. Updates on several threads record under
+/// `mutex` (DemMaterialPoint does); the figures are read once the updates are done.
 struct DemUpdateStats
 {
+  std::mutex          mutex;
   std::vector<double> wall_s; ///< one entry per DEM run (cell update)
   std::vector<double> steps;
   std::vector<double> relax_steps;  ///< relaxation steps of each DEM run (part of `steps`)

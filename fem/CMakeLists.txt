@@ -8,6 +8,10 @@ add_library(fem STATIC
   quasi_static_problem_2d.cc
   quasi_static_problem_3d.cc
   quasi_static_problem_output.cc
-  boundary_problems.cc)
+  boundary_problems.cc
+  concurrent_jobs.cc)
 target_include_directories(fem PUBLIC ${PROJECT_SOURCE_DIR})
 deal_ii_setup_target(fem)
+# Material updates on several threads per rank (concurrent_jobs.cc).
+find_package(Threads REQUIRED)
+target_link_libraries(fem Threads::Threads)

@@ -50,7 +50,10 @@ public:
 ///   commit()  once the step has converged; or rollback() when the step is abandoned (cut-back).
 /// A point must therefore keep its committed state untouched by update(); update() only computes a
 /// trial state. This is what makes cut-back and line search safe for a history-dependent material
-/// (elastoplastic law or DEM cell).
+/// (elastoplastic law or DEM cell). update() of different points may run at the same time, on
+/// several threads (QuasiStaticProblem::set_material_threads): it may change only its own point's
+/// state and data that are safe to share; set_time(), commit(), rollback() and the rest are called
+/// from one thread.
 class MaterialPoint
 {
 public:

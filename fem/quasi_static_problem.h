@@ -32,6 +32,7 @@
 #include <deal.II/lac/trilinos_sparse_matrix.h>
 #include <deal.II/lac/trilinos_vector.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -362,9 +363,20 @@ public:
   struct ParallelTimes
   {
     double waiting = 0.0, communication = 0.0;
+    /// Summed over this rank's material-update threads: the time they waited for the last
+    /// one of an assembly to finish [s] (0 with one thread).
+    double idle_threads = 0.0;
   };
   const ParallelTimes &parallel_times() const { return parallel_times_; }
   const LoadStepping                                    &stepping() const { return stepping_; }
+
+  /// Threads that run this rank's material updates in each assembly (default 1) [-]. The
+  /// updates of different points must then be safe to run at the same time (MaterialPoint),
+  /// and each thread needs a core of its own: with MPI, ranks x threads <= cores, and the
+  /// ranks not bound to one core each (Open MPI: 'mpiexec --bind-to none'). The assembly
+  /// sums in cell order whatever the count, so the results do not depend on it (bitwise).
+  void         set_material_threads(unsigned int threads) { material_threads_ = std::max(1u, threads); }
+  unsigned int material_threads() const { return material_threads_; }
 
 private:
   struct QuadraturePointData
@@ -393,6 +405,8 @@ private:
   /// Whether any material point of any rank holds an approximate answer. Collective.
   bool   any_approximate() const;
   void   set_exact(bool exact);
+  /// A barrier over communicator_ that sleeps while it waits (ParallelTimes::waiting).
+  void   wait_for_all_ranks() const;
 
   MPI_Comm                                          communicator_;
   BoundaryValueProblem<dim>                         problem_;
@@ -403,6 +417,7 @@ private:
   dealii::ConditionalOStream                        pcout_;
   mutable dealii::TimerOutput                       timer_;
   ParallelTimes                                     parallel_times_;
+  unsigned int                                      material_threads_ = 1;
   dealii::parallel::distributed::Triangulation<dim> triangulation_;
   dealii::FESystem<dim>                             fe_;
   dealii::DoFHandler<dim>                           dof_handler_;

@@ -31,9 +31,11 @@
 #include <iomanip>
 #include <iterator>
 #include <sstream>
+#include <thread>
 
 #include "fem/anderson.h"
 #include "fem/atomic_file.h"
+#include "fem/concurrent_jobs.h"
 #include "fem/quasi_static_problem.h"
 
 namespace meniscus::fem
@@ -383,6 +385,23 @@ void QuasiStaticProblem<dim>::make_constraints(double t, bool homogeneous)
 }
 
 template <int dim>
+void QuasiStaticProblem<dim>::wait_for_all_ranks() const
+{
+  // Not MPI_Barrier: Open MPI's blocking calls poll, and a rank that waits would keep its core
+  // busy. Asleep between tests, it leaves its core to the threads of a rank still at work
+  // (ranks x material threads > cores, unbound), at the price of up to 0.1 ms per assembly.
+  MPI_Request request;
+  MPI_Ibarrier(communicator_, &request);
+  for (int done = 0;;)
+    {
+      MPI_Test(&request, &done, MPI_STATUS_IGNORE);
+      if (done)
+        return;
+      std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+}
+
+template <int dim>
 double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
 {
   dealii::TimerOutput::Scope scope(timer_, with_matrix ? "assembly: tangent and residual" : "assembly: residual only");
@@ -412,42 +431,84 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
   std::vector<Tensor<1, dim>> shape_grad(n_dofs_cell);
   double C[dim][dim][dim][dim];
 
-  // A point whose update fails (TrialStateError) fails the whole iterate; the rest of this
-  // rank's points are not evaluated, but every rank still takes part in the collective calls.
-  std::string failure;
+  // The material updates first, all of this rank's points (on material_threads_ threads), then
+  // the assembly from their answers in cell order: the sums, hence the result, do not depend
+  // on the number of threads. A point whose update fails (TrialStateError) fails the whole
+  // iterate; the points not yet started are not evaluated, but every rank still takes part in
+  // the collective calls.
+  struct PointUpdate
+  {
+    MaterialPoint   *material;
+    Tensor<2, 3>     H; // plane strain: the dim x dim gradient embedded in 3x3, out-of-plane zero
+    MaterialResponse response;
+    std::string      failure;
+  };
+  std::vector<PointUpdate> updates;
+  std::vector<typename dealii::DoFHandler<dim>::active_cell_iterator> owned_cells;
   for (const auto &cell : dof_handler_.active_cell_iterators())
+    if (cell->is_locally_owned())
+      {
+        owned_cells.push_back(cell);
+        fe_values.reinit(cell);
+        fe_values[displacement].get_function_gradients(increment_, grads);
+        const auto data = qp_data_.get_data(cell);
+        for (unsigned int q = 0; q < n_q; ++q)
+          {
+            PointUpdate u{data[q]->material.get(), {}, {}, {}};
+            for (unsigned int i = 0; i < dim; ++i)
+              for (unsigned int j = 0; j < dim; ++j)
+                u.H[i][j] = grads[q][i][j];
+            u.material->set_time(t); // serially: a material may evaluate shared functions of t
+            updates.push_back(std::move(u));
+          }
+      }
+  std::vector<std::size_t> order(updates.size());
+  for (std::size_t k = 0; k < order.size(); ++k)
+    order[k] = k;
+  if (material_threads_ > 1)
+    // Longest first, by the cost of each point's last step (MaterialPoint::cost()).
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return updates[a].material->cost() > updates[b].material->cost();
+    });
+  const auto jobs = run_concurrently(order, material_threads_, [&](std::size_t k) {
+    try
+      {
+        updates[k].response = updates[k].material->update(updates[k].H);
+        return true;
+      }
+    catch (const TrialStateError &e)
+      {
+        updates[k].failure = e.what();
+        return false;
+      }
+  });
+  parallel_times_.idle_threads += jobs.idle_thread_seconds;
+  std::string failure;
+  for (std::size_t k = 0; k < updates.size() && failure.empty(); ++k)
+    if (!updates[k].failure.empty())
+      {
+        const auto        cell = owned_cells[k / n_q];
+        const unsigned    q    = k % n_q;
+        std::ostringstream where;
+        fe_values.reinit(cell);
+        where << "at the Gauss point (" << fe_values.quadrature_point(q) << ") of rank "
+              << dealii::Utilities::MPI::this_mpi_process(communicator_) << ": " << updates[k].failure;
+        failure = where.str();
+      }
+
+  for (std::size_t c = 0; c < owned_cells.size() && failure.empty(); ++c)
     {
-      if (!cell->is_locally_owned() || !failure.empty())
-        continue;
+      const auto &cell = owned_cells[c];
       fe_values.reinit(cell);
       cell_matrix   = 0;
       cell_rhs      = 0;
       cell_internal = 0;
-      fe_values[displacement].get_function_gradients(increment_, grads);
       auto data = qp_data_.get_data(cell);
       for (unsigned int q = 0; q < n_q; ++q)
         {
-          // Plane strain: the dim x dim gradient embedded in 3x3, out-of-plane entries zero.
-          Tensor<2, 3> H;
-          for (unsigned int i = 0; i < dim; ++i)
-            for (unsigned int j = 0; j < dim; ++j)
-              H[i][j] = grads[q][i][j];
-          data[q]->material->set_time(t);
-          MaterialResponse r;
-          try
-            {
-              r = data[q]->material->update(H);
-            }
-          catch (const TrialStateError &e)
-            {
-              const auto x = fe_values.quadrature_point(q);
-              std::ostringstream where;
-              where << "at the Gauss point (" << x << ") of rank "
-                    << dealii::Utilities::MPI::this_mpi_process(communicator_) << ": " << e.what();
-              failure = where.str();
-              break;
-            }
-          data[q]->trial_strain    = data[q]->committed_strain + dealii::symmetrize(H);
+          const PointUpdate &u = updates[c * n_q + q];
+          const MaterialResponse &r = u.response;
+          data[q]->trial_strain    = data[q]->committed_strain + dealii::symmetrize(u.H);
           const double JxW         = fe_values.JxW(q);
           for (unsigned int i = 0; i < dim; ++i)
             for (unsigned int j = 0; j < dim; ++j)
@@ -490,8 +551,6 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
                 }
             }
         }
-      if (!failure.empty())
-        continue;
       if (!problem_.tractions.empty() && cell->at_boundary())
         for (const auto f : cell->face_indices())
           if (cell->face(f)->at_boundary())
@@ -522,7 +581,7 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
   // on its own. Not with timer_: its wall-time sections are synchronised by barriers, and
   // report the slowest rank.
   const auto t_local = std::chrono::steady_clock::now();
-  MPI_Barrier(communicator_);
+  wait_for_all_ranks();
   const auto t_synchronised = std::chrono::steady_clock::now();
   parallel_times_.waiting += std::chrono::duration<double>(t_synchronised - t_local).count();
   struct Communication

@@ -70,9 +70,11 @@ def errors(c, ref_json):
 
 j = {
     "case": prm,
-    "command": "mpiexec -np 2 --allow-run-as-root --oversubscribe meniscus bvp " + prm,
+    "command": "mpiexec -np %d --allow-run-as-root --oversubscribe%s meniscus bvp %s"
+    % (r["mpi_ranks"], " --bind-to none" if r.get("material_threads", 1) > 1 else "", prm),
     "git_revision": summary.get("git_revision"),
     "mpi_ranks": r["mpi_ranks"],
+    "material_threads": r.get("material_threads", 1),
     "completed": r["completed"],
     "stop_reason": r["stop_reason"],
     "wall_s": outer_wall,

@@ -16,6 +16,9 @@
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <thread>
+
+#include <sched.h>
 
 #include "coupling/app/command.h"
 #include "coupling/app/dem_cells.h"
@@ -563,6 +566,14 @@ void declare_bvp(ParameterHandler &prm)
                "(DEM cells with their contacts) migrate with their mesh cells. 0: never (the "
                "p4est default, equal cell counts). Repartitioned runs agree with unbalanced ones "
                "to round-off in the assembly order, not bitwise.");
+  app::declare(prm, "material threads", "1", Integer(1, 256),
+               "Threads per MPI rank that run the Gauss points' material updates (DEM cells) of "
+               "each assembly [-]. Points are taken longest first (by their last step's cost) by "
+               "whichever thread is free, so a rank's threads finish together however unequal "
+               "the cells; the results do not depend on the count (bitwise). Give each thread "
+               "a core: ranks x threads <= cores, and with mpiexec unbind the ranks "
+               "('mpiexec --bind-to none'; Open MPI binds each of up to two ranks to one core). "
+               "On one machine, 1 rank x N threads needs no load balancing or cell migration.");
   app::declare(prm, "load balancing threshold", "1.1", Double(1.0),
                "Imbalance (largest rank cost over the mean, [-]) above which a check repartitions; "
                "1 repartitions at every check.");
@@ -640,6 +651,33 @@ std::string csv_line(const std::vector<double> &v)
   for (std::size_t i = 0; i < v.size(); ++i)
     os << (i ? "," : "") << v[i];
   return os.str() + "\n";
+}
+
+/// A warning (not an error: the run is correct, only slower) when the material threads cannot
+/// each have a core: fewer cores allowed to this process than threads (a rank bound to one
+/// core), or more threads on this machine than it has cores.
+void warn_if_oversubscribed(unsigned int threads)
+{
+  if (threads <= 1)
+    return;
+  cpu_set_t allowed;
+  const int own_cores = sched_getaffinity(0, sizeof(allowed), &allowed) == 0 ? CPU_COUNT(&allowed) : 0;
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  int ranks_here = 1;
+  MPI_Comm_size(node, &ranks_here);
+  MPI_Comm_free(&node);
+  const unsigned int cores = std::thread::hardware_concurrency();
+  std::ostringstream why;
+  if (own_cores > 0 && static_cast<unsigned int>(own_cores) < threads)
+    why << "this rank may run on " << own_cores << " core(s) only (with mpiexec: --bind-to none)";
+  else if (cores > 0 && threads * static_cast<unsigned int>(ranks_here) > cores)
+    why << ranks_here << " rank(s) x " << threads << " threads on a machine of " << cores << " cores";
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  if (rank == 0 && !why.str().empty())
+    std::cerr << "meniscus bvp: warning: 'material threads' = " << threads << ", but " << why.str()
+              << ": the threads share cores (the same results; for the speed see the README, section MPI)\n";
 }
 
 template <int dim>
@@ -773,6 +811,8 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
     MPI_COMM_WORLD, bvp, fem::FiniteElementSettings{problem_prm.fe_degree, problem_prm.quadrature_points},
     solver.newton, solver.stepping, solver.linear, output);
   auto &problem = *problem_owner;
+  problem.set_material_threads(static_cast<unsigned int>(prm.get_integer("material threads")));
+  warn_if_oversubscribed(problem.material_threads());
   try
     {
       // With a load program the history also shows the pseudo-time t and the load time s (the
@@ -1031,6 +1071,7 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
       r.set("cells", static_cast<long>(problem.triangulation().n_global_active_cells()));
       r.set("dofs", static_cast<long>(problem.n_dofs()));
       r.set("mpi_ranks", static_cast<long>(dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD)));
+      r.set("material_threads", static_cast<long>(problem.material_threads()));
       r.set("completed", result.completed);
       r.set("stopped_at_minimum_step", stalled);
       r.set("stop_reason", result.stop_reason);
@@ -1184,7 +1225,9 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
               c.set("cell_update_wall_s_mean", dem_total / w.size());
               c.set("dem_wall_s_sum_over_ranks", dem_total);
               c.set("dem_wall_s_busiest_rank", dem_max_rank);
-              c.set("share_of_wall_time_in_dem_busiest_rank", dem_max_rank / run_s);
+              // With material threads the DEM wall times of a rank add up over its threads: the
+              // share is of the threads' time (threads x wall), 1 when every thread ran DEM all along.
+              c.set("share_of_wall_time_in_dem_busiest_rank", dem_max_rank / (run_s * problem.material_threads()));
               c.set("wall_s_per_load_step", run_s / std::max(1u, result.steps));
               c.set("wall_s_per_newton_iteration", run_s / std::max(1u, result.newton_iterations));
               c.set("newton_iterations_per_step", double(result.newton_iterations) / std::max(1u, result.steps));
@@ -1218,7 +1261,8 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
         const auto &pt = problem.parallel_times();
         io::Json    parallel;
         for (const auto &[name, x] : {std::pair<std::string, double>{"assembly: wait for the slower rank", pt.waiting},
-                                      {"assembly: communication", pt.communication}})
+                                      {"assembly: communication", pt.communication},
+                                      {"assembly: material threads idle, summed over threads", pt.idle_threads}})
           {
             parallel.set(name + ", max over ranks [s]", dealii::Utilities::MPI::max(x, MPI_COMM_WORLD));
             parallel.set(name + ", min over ranks [s]", dealii::Utilities::MPI::min(x, MPI_COMM_WORLD));

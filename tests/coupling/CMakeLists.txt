@@ -54,3 +54,8 @@ add_test(NAME coupled_output
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_output.sh $<TARGET_FILE:meniscus>
                  ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
 set_tests_properties(coupled_output PROPERTIES LABELS "regression")
+# Material updates on two threads of one rank against one thread: bitwise the same history.
+add_test(NAME coupled_material_threads
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/coupled_threads.sh $<TARGET_FILE:meniscus>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tiny_biaxial.prm)
+set_tests_properties(coupled_material_threads PROPERTIES LABELS "regression")

@@ -17,3 +17,6 @@ add_test(NAME fem_parallel_2_ranks
          COMMAND mpiexec --allow-run-as-root --oversubscribe -np 2 $<TARGET_FILE:fem_parallel>)
 # A rank left waiting in a collective call (a failure seen by one rank only) hangs: fail fast.
 set_tests_properties(fem_parallel_2_ranks PROPERTIES LABELS mpi TIMEOUT 300)
+# The scheduler of the material updates on several threads per rank (fem/concurrent_jobs.h).
+meniscus_add_gtest(fem_concurrent_jobs LABELS unit SOURCES test_fem_concurrent_jobs.cc LIBS fem)
+deal_ii_setup_target(fem_concurrent_jobs)

@@ -441,9 +441,9 @@ void unpack_response(const std::vector<char> &buffer, std::size_t &position, dem
 
 void DemMaterialPoint::pack(std::vector<char> &buffer) const
 {
-  const std::string s = committed_.serialize();
-  fem::pack_value(buffer, static_cast<std::uint64_t>(s.size()));
-  buffer.insert(buffer.end(), s.begin(), s.end());
+  // Binary, not the cell's text format: a repartition packs every cell of a rank (~0.05 ms
+  // each, against ~3 ms through the text for 400 grains).
+  committed_.pack(buffer);
   fem::pack_value(buffer, committed_alpha_); // the secant ratio steers the next tangent
   // The measured cost travels with the cell (load balancing after a migration or a restart)
   // and the counters keep the output fields continuous.
@@ -467,12 +467,7 @@ void DemMaterialPoint::pack(std::vector<char> &buffer) const
 
 void DemMaterialPoint::unpack(const std::vector<char> &buffer, std::size_t &position)
 {
-  std::uint64_t n = 0;
-  fem::unpack_value(buffer, position, n);
-  if (position + n > buffer.size())
-    throw dem::InputError("DEM material point state is truncated");
-  committed_.deserialize(std::string(buffer.begin() + position, buffer.begin() + position + n), "checkpoint");
-  position += n;
+  committed_.unpack(buffer, position);
   fem::unpack_value(buffer, position, committed_alpha_);
   unpack_response(buffer, position, committed_response_);
   unpack_response(buffer, position, cell_response_);

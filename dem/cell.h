@@ -310,9 +310,18 @@ public:
   /// Exact state I/O (hexadecimal floats): see doc/formats.md. Throws InputError on a bad file.
   void save(const std::string &filename) const;
   void load(const std::string &filename);
-  /// The same state as text (checkpoints, migration between ranks); `name` labels errors.
+  /// The same state as text; `name` labels errors.
   std::string serialize() const;
   void        deserialize(const std::string &text, const std::string &name);
+  /// The same state as serialize() as a binary image appended to `buffer` (native byte order):
+  /// for moving cells between MPI ranks and into the checkpoints of the same build, where the
+  /// text costs ~1.3 ms to write and ~2 ms to read for a cell of 400 grains, against ~0.05 ms.
+  /// Not a file format: no version, no validation beyond the buffer's length.
+  void pack(std::vector<char> &buffer) const;
+  /// Reads an image written by pack() from `buffer` at `position` and advances `position` past
+  /// it; the cell is then what deserialize() makes of serialize()'s text. Throws InputError if
+  /// the buffer ends early.
+  void unpack(const std::vector<char> &buffer, std::size_t &position);
 
 private:
   template <TangentialLaw law, bool wet>

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <type_traits>
 
 #include "dem/cell.h"
 #include "dem/io.h"
@@ -175,6 +176,198 @@ std::string PeriodicCell::serialize() const
     }
   os << "end\n";
   return os.str();
+}
+
+namespace
+{
+/// Values whose bytes are the value: trivially copyable types and those built of fixed-size
+/// Eigen objects (their coefficients are stored inline; Eigen only declares its own copy
+/// constructor, which is why they are not formally trivially copyable).
+template <typename T>
+constexpr bool byte_copyable = std::is_trivially_copyable_v<T> ||
+                               (std::is_standard_layout_v<T> && std::is_trivially_destructible_v<T>);
+
+/// Appends the bytes of byte-copyable values (PeriodicCell::pack).
+class ImageWriter
+{
+public:
+  explicit ImageWriter(std::vector<char> &buffer)
+    : buffer_(buffer)
+  {}
+  template <typename T>
+  void put(const T &value)
+  {
+    static_assert(byte_copyable<T>);
+    const char *p = reinterpret_cast<const char *>(&value);
+    buffer_.insert(buffer_.end(), p, p + sizeof(T));
+  }
+  template <typename T>
+  void put_all(const std::vector<T> &values)
+  {
+    static_assert(byte_copyable<T>);
+    put(static_cast<std::uint64_t>(values.size()));
+    const char *p = reinterpret_cast<const char *>(values.data());
+    buffer_.insert(buffer_.end(), p, p + values.size() * sizeof(T));
+  }
+
+private:
+  std::vector<char> &buffer_;
+};
+
+/// Reads what ImageWriter wrote, in the same order.
+class ImageReader
+{
+public:
+  ImageReader(const std::vector<char> &buffer, std::size_t &position)
+    : buffer_(buffer)
+    , position_(position)
+  {}
+  template <typename T>
+  T get()
+  {
+    static_assert(byte_copyable<T>);
+    T value;
+    take(reinterpret_cast<char *>(&value), sizeof(T));
+    return value;
+  }
+  template <typename T>
+  void get_all(std::vector<T> &values)
+  {
+    const auto n = get<std::uint64_t>();
+    if (n > (buffer_.size() - position_) / sizeof(T))
+      throw InputError("cell image: truncated (declares " + std::to_string(n) + " entries)");
+    values.resize(n);
+    take(reinterpret_cast<char *>(values.data()), n * sizeof(T));
+  }
+
+private:
+  void take(char *to, std::size_t bytes)
+  {
+    if (bytes > buffer_.size() - position_)
+      throw InputError("cell image: truncated");
+    std::copy(buffer_.begin() + position_, buffer_.begin() + position_ + bytes, to);
+    position_ += bytes;
+  }
+  const std::vector<char> &buffer_;
+  std::size_t             &position_;
+};
+} // namespace
+
+// The fields, and the order, of serialize(); what deserialize() derives, unpack() derives the
+// same way (test PeriodicCell.BinaryImageIsTheTextState compares the two).
+void PeriodicCell::pack(std::vector<char> &buffer) const
+{
+  ImageWriter w(buffer);
+  w.put(material);
+  w.put(h);
+  w.put(L);
+  w.put(strain);
+  w.put(time);
+  w.put(step_count);
+  w.put(dt);
+  w.put(local_damping);
+  w.put(skin_factor);
+  w.put(kinetic_stress);
+  w.put(h_at_build_);
+  w.put(max_disp2_);
+  w.put(range_);
+  w.put(skin_);
+  w.put(r_max_);
+  w.put(stress_contact_);
+  w.put(stress_capillary_);
+  w.put(stress_kinetic_);
+  w.put(stiffness_);
+  w.put(sum_contact_force_);
+  w.put(n_contacts_);
+  w.put(n_bridges_);
+  w.put(n_sliding_);
+  w.put(n_rebuilds_);
+  w.put(water);
+  w.put_all(grains.r);
+  w.put_all(grains.m);
+  w.put_all(grains.x);
+  w.put_all(grains.v);
+  w.put_all(grains.w);
+  // A cell that was never initialised has no displacement record yet: zero is exact.
+  std::vector<Vec3> moved(grains.size(), Vec3::Zero());
+  std::copy_n(x_at_build_.begin(), std::min(x_at_build_.size(), moved.size()), moved.begin());
+  w.put_all(moved);
+  w.put_all(pairs_);
+  if (material.capillary)
+    {
+      std::vector<double> volume(pairs_.size(), 0.0);
+      for (std::size_t p = 0; p < std::min(bridges_.size(), volume.size()); ++p)
+        volume[p] = bridges_[p].volume;
+      w.put_all(volume);
+    }
+}
+
+void PeriodicCell::unpack(const std::vector<char> &buffer, std::size_t &position)
+{
+  ImageReader rd(buffer, position);
+  PeriodicCell c;
+  c.material          = rd.get<Material>();
+  c.h                 = rd.get<Mat3>();
+  c.L                 = rd.get<Mat3>();
+  c.strain            = rd.get<Mat3>();
+  c.time              = rd.get<decltype(time)>();
+  c.step_count        = rd.get<decltype(step_count)>();
+  c.dt                = rd.get<decltype(dt)>();
+  c.local_damping     = rd.get<decltype(local_damping)>();
+  c.skin_factor       = rd.get<decltype(skin_factor)>();
+  c.kinetic_stress    = rd.get<decltype(kinetic_stress)>();
+  c.h_at_build_       = rd.get<Mat3>();
+  c.max_disp2_        = rd.get<decltype(max_disp2_)>();
+  c.range_            = rd.get<decltype(range_)>();
+  c.skin_             = rd.get<decltype(skin_)>();
+  c.r_max_            = rd.get<decltype(r_max_)>();
+  c.stress_contact_   = rd.get<Mat3>();
+  c.stress_capillary_ = rd.get<Mat3>();
+  c.stress_kinetic_   = rd.get<Mat3>();
+  c.stiffness_        = rd.get<decltype(stiffness_)>();
+  c.sum_contact_force_ = rd.get<decltype(sum_contact_force_)>();
+  c.n_contacts_       = rd.get<decltype(n_contacts_)>();
+  c.n_bridges_        = rd.get<decltype(n_bridges_)>();
+  c.n_sliding_        = rd.get<decltype(n_sliding_)>();
+  c.n_rebuilds_       = rd.get<decltype(n_rebuilds_)>();
+  c.water             = rd.get<WaterState>();
+  std::vector<double> r, m;
+  rd.get_all(r);
+  rd.get_all(m);
+  if (m.size() != r.size())
+    throw InputError("cell image: " + std::to_string(r.size()) + " radii but " + std::to_string(m.size()) + " masses");
+  // As deserialize() makes the grains: the inverse mass and inertia from the stored mass.
+  for (std::size_t i = 0; i < r.size(); ++i)
+    {
+      c.grains.add(Vec3::Zero(), r[i], 1.0);
+      c.grains.m[i]           = m[i];
+      c.grains.inv_m[i]       = 1.0 / m[i];
+      c.grains.inv_inertia[i] = 1.0 / (0.4 * m[i] * r[i] * r[i]);
+    }
+  for (auto *field : {&c.grains.x, &c.grains.v, &c.grains.w, &c.x_at_build_})
+    {
+      rd.get_all(*field);
+      if (field->size() != r.size())
+        throw InputError("cell image: a per-grain field of " + std::to_string(field->size()) + " entries for " +
+                         std::to_string(r.size()) + " grains");
+    }
+  rd.get_all(c.pairs_);
+  if (c.material.capillary)
+    {
+      std::vector<double> volume;
+      rd.get_all(volume);
+      if (volume.size() != c.pairs_.size())
+        throw InputError("cell image: " + std::to_string(volume.size()) + " bridge volumes for " +
+                         std::to_string(c.pairs_.size()) + " pairs");
+      c.bridges_.resize(volume.size());
+      for (std::size_t p = 0; p < volume.size(); ++p)
+        {
+          c.bridges_[p].volume = volume[p];
+          if (c.pairs_[p].state & Pair::has_bridge)
+            c.refresh_bridge(p);
+        }
+    }
+  *this = std::move(c);
 }
 
 void PeriodicCell::save(const std::string &filename) const

@@ -240,7 +240,7 @@ struct FiniteElementSettings
 
 /// Version of the checkpoint file layout written by this build (QuasiStaticProblem::
 /// save_checkpoint); bump it whenever the layout or a material's pack() format changes.
-constexpr std::uint32_t checkpoint_format_version = 3; // 3: DEM points carry step skipping
+constexpr std::uint32_t checkpoint_format_version = 4; // 3: DEM points carry step skipping; 4: their cells in binary
 
 /// A checkpoint of another format version: refused, never read as if it were ours.
 struct CheckpointVersionError : std::runtime_error

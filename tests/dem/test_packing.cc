@@ -62,6 +62,43 @@ TEST(Packing, SaveLoadContinueIsBitwise)
   std::filesystem::remove(file);
 }
 
+TEST(Packing, BinaryImageIsTheTextState)
+{
+  // The binary image (PeriodicCell::pack, used for migration and checkpoints) must give what
+  // the text gives: the same serialize() text at once, the same state after more steps; wet and
+  // dry (the image holds bridge volumes only in wet cells).
+  for (const double w : {0.0, 0.01})
+    {
+      PeriodicCell a = loaded_packing();
+      if (w > 0.0)
+        a.set_water_content(w);
+      a.L(0, 1) = 0.5;
+      a.run(3000);
+      std::vector<char> image = {'x'}; // an image appended after other data, as in a checkpoint
+      a.pack(image);
+      std::size_t position = 1;
+      PeriodicCell b;
+      b.unpack(image, position);
+      EXPECT_EQ(position, image.size()) << "w = " << w;
+      PeriodicCell t;
+      t.deserialize(a.serialize(), "text");
+      ASSERT_EQ(b.serialize(), a.serialize()) << "w = " << w;
+      t.run(2000);
+      b.run(2000);
+      EXPECT_EQ(b.serialize(), t.serialize()) << "w = " << w;
+      EXPECT_EQ(b.stress(), t.stress()) << "w = " << w;
+      EXPECT_EQ(w > 0.0, b.n_bridges() > 0) << "w = " << w;
+      // A short buffer is refused, not read past its end.
+      for (const std::size_t cut : {std::size_t{10}, image.size() / 2, image.size() - 1})
+        {
+          std::vector<char> short_image(image.begin(), image.begin() + cut);
+          std::size_t       at = 1;
+          PeriodicCell      c;
+          EXPECT_THROW(c.unpack(short_image, at), InputError) << "cut at " << cut;
+        }
+    }
+}
+
 TEST(Packing, SphereListRoundTrip)
 {
   const PeriodicCell &a = loaded_packing();

@@ -194,12 +194,10 @@ public:
   explicit ImageWriter(std::vector<char> &buffer)
     : buffer_(buffer)
   {}
-  template <typename T>
-  void put(const T &value)
+  template <typename... T>
+  void put(const T &...values)
   {
-    static_assert(byte_copyable<T>);
-    const char *p = reinterpret_cast<const char *>(&value);
-    buffer_.insert(buffer_.end(), p, p + sizeof(T));
+    (put_one(values), ...);
   }
   template <typename T>
   void put_all(const std::vector<T> &values)
@@ -211,6 +209,13 @@ public:
   }
 
 private:
+  template <typename T>
+  void put_one(const T &value)
+  {
+    static_assert(byte_copyable<T>);
+    const char *p = reinterpret_cast<const char *>(&value);
+    buffer_.insert(buffer_.end(), p, p + sizeof(T));
+  }
   std::vector<char> &buffer_;
 };
 
@@ -221,7 +226,11 @@ public:
   ImageReader(const std::vector<char> &buffer, std::size_t &position)
     : buffer_(buffer)
     , position_(position)
-  {}
+  {
+    if (position_ > buffer_.size())
+      throw InputError("cell image: starts past the end of its buffer");
+  }
+  std::size_t remaining() const { return buffer_.size() - position_; }
   template <typename T>
   T get()
   {
@@ -229,6 +238,12 @@ public:
     T value;
     take(reinterpret_cast<char *>(&value), sizeof(T));
     return value;
+  }
+  /// Reads into each field in turn.
+  template <typename... T>
+  void read(T &...fields)
+  {
+    ((fields = get<T>()), ...);
   }
   template <typename T>
   void get_all(std::vector<T> &values)
@@ -258,31 +273,15 @@ private:
 void PeriodicCell::pack(std::vector<char> &buffer) const
 {
   ImageWriter w(buffer);
-  w.put(material);
-  w.put(h);
-  w.put(L);
-  w.put(strain);
-  w.put(time);
-  w.put(step_count);
-  w.put(dt);
-  w.put(local_damping);
-  w.put(skin_factor);
-  w.put(kinetic_stress);
-  w.put(h_at_build_);
-  w.put(max_disp2_);
-  w.put(range_);
-  w.put(skin_);
-  w.put(r_max_);
-  w.put(stress_contact_);
-  w.put(stress_capillary_);
-  w.put(stress_kinetic_);
-  w.put(stiffness_);
-  w.put(sum_contact_force_);
-  w.put(n_contacts_);
-  w.put(n_bridges_);
-  w.put(n_sliding_);
-  w.put(n_rebuilds_);
-  w.put(water);
+  // Structs field by field: their padding bytes would make the images differ from run to run.
+  const Material &m = material;
+  w.put(m.density, m.normal_stiffness, m.damping_ratio, m.friction, m.tangential_law, m.tangential_stiffness,
+        m.tangential_viscosity, m.capillary, m.surface_tension, m.contact_angle, m.water_density);
+  w.put(h, L, strain, time, step_count, dt, local_damping, skin_factor, kinetic_stress);
+  w.put(h_at_build_, max_disp2_, range_, skin_, r_max_);
+  w.put(stress_contact_, stress_capillary_, stress_kinetic_, stiffness_, sum_contact_force_, n_contacts_, n_bridges_,
+        n_sliding_, n_rebuilds_);
+  w.put(water.total, water.free, water.share, water.content, water.formed, water.ruptured, water.rule);
   w.put_all(grains.r);
   w.put_all(grains.m);
   w.put_all(grains.x);
@@ -292,7 +291,9 @@ void PeriodicCell::pack(std::vector<char> &buffer) const
   std::vector<Vec3> moved(grains.size(), Vec3::Zero());
   std::copy_n(x_at_build_.begin(), std::min(x_at_build_.size(), moved.size()), moved.begin());
   w.put_all(moved);
-  w.put_all(pairs_);
+  w.put(static_cast<std::uint64_t>(pairs_.size()));
+  for (const Pair &P : pairs_)
+    w.put(P.i, P.j, P.shift, P.state, P.gamma_n, P.u_t);
   if (material.capillary)
     {
       std::vector<double> volume(pairs_.size(), 0.0);
@@ -306,43 +307,27 @@ void PeriodicCell::unpack(const std::vector<char> &buffer, std::size_t &position
 {
   ImageReader rd(buffer, position);
   PeriodicCell c;
-  c.material          = rd.get<Material>();
-  c.h                 = rd.get<Mat3>();
-  c.L                 = rd.get<Mat3>();
-  c.strain            = rd.get<Mat3>();
-  c.time              = rd.get<decltype(time)>();
-  c.step_count        = rd.get<decltype(step_count)>();
-  c.dt                = rd.get<decltype(dt)>();
-  c.local_damping     = rd.get<decltype(local_damping)>();
-  c.skin_factor       = rd.get<decltype(skin_factor)>();
-  c.kinetic_stress    = rd.get<decltype(kinetic_stress)>();
-  c.h_at_build_       = rd.get<Mat3>();
-  c.max_disp2_        = rd.get<decltype(max_disp2_)>();
-  c.range_            = rd.get<decltype(range_)>();
-  c.skin_             = rd.get<decltype(skin_)>();
-  c.r_max_            = rd.get<decltype(r_max_)>();
-  c.stress_contact_   = rd.get<Mat3>();
-  c.stress_capillary_ = rd.get<Mat3>();
-  c.stress_kinetic_   = rd.get<Mat3>();
-  c.stiffness_        = rd.get<decltype(stiffness_)>();
-  c.sum_contact_force_ = rd.get<decltype(sum_contact_force_)>();
-  c.n_contacts_       = rd.get<decltype(n_contacts_)>();
-  c.n_bridges_        = rd.get<decltype(n_bridges_)>();
-  c.n_sliding_        = rd.get<decltype(n_sliding_)>();
-  c.n_rebuilds_       = rd.get<decltype(n_rebuilds_)>();
-  c.water             = rd.get<WaterState>();
-  std::vector<double> r, m;
+  Material &m = c.material;
+  rd.read(m.density, m.normal_stiffness, m.damping_ratio, m.friction, m.tangential_law, m.tangential_stiffness,
+          m.tangential_viscosity, m.capillary, m.surface_tension, m.contact_angle, m.water_density);
+  rd.read(c.h, c.L, c.strain, c.time, c.step_count, c.dt, c.local_damping, c.skin_factor, c.kinetic_stress);
+  rd.read(c.h_at_build_, c.max_disp2_, c.range_, c.skin_, c.r_max_);
+  rd.read(c.stress_contact_, c.stress_capillary_, c.stress_kinetic_, c.stiffness_, c.sum_contact_force_,
+          c.n_contacts_, c.n_bridges_, c.n_sliding_, c.n_rebuilds_);
+  rd.read(c.water.total, c.water.free, c.water.share, c.water.content, c.water.formed, c.water.ruptured,
+          c.water.rule);
+  std::vector<double> r, mass;
   rd.get_all(r);
-  rd.get_all(m);
-  if (m.size() != r.size())
-    throw InputError("cell image: " + std::to_string(r.size()) + " radii but " + std::to_string(m.size()) + " masses");
+  rd.get_all(mass);
+  if (mass.size() != r.size())
+    throw InputError("cell image: " + std::to_string(r.size()) + " radii but " + std::to_string(mass.size()) + " masses");
   // As deserialize() makes the grains: the inverse mass and inertia from the stored mass.
   for (std::size_t i = 0; i < r.size(); ++i)
     {
       c.grains.add(Vec3::Zero(), r[i], 1.0);
-      c.grains.m[i]           = m[i];
-      c.grains.inv_m[i]       = 1.0 / m[i];
-      c.grains.inv_inertia[i] = 1.0 / (0.4 * m[i] * r[i] * r[i]);
+      c.grains.m[i]           = mass[i];
+      c.grains.inv_m[i]       = 1.0 / mass[i];
+      c.grains.inv_inertia[i] = 1.0 / (0.4 * mass[i] * r[i] * r[i]);
     }
   for (auto *field : {&c.grains.x, &c.grains.v, &c.grains.w, &c.x_at_build_})
     {
@@ -351,7 +336,13 @@ void PeriodicCell::unpack(const std::vector<char> &buffer, std::size_t &position
         throw InputError("cell image: a per-grain field of " + std::to_string(field->size()) + " entries for " +
                          std::to_string(r.size()) + " grains");
     }
-  rd.get_all(c.pairs_);
+  const auto n_pairs = rd.get<std::uint64_t>();
+  // 42 bytes per pair: a count the rest of the buffer cannot hold is refused before allocating.
+  if (n_pairs > rd.remaining() / 42)
+    throw InputError("cell image: truncated (declares " + std::to_string(n_pairs) + " pairs)");
+  c.pairs_.resize(n_pairs);
+  for (Pair &P : c.pairs_)
+    rd.read(P.i, P.j, P.shift, P.state, P.gamma_n, P.u_t);
   if (c.material.capillary)
     {
       std::vector<double> volume;

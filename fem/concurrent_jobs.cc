@@ -49,8 +49,20 @@ ConcurrentJobsReport run_concurrently(const std::vector<std::size_t> &order, uns
   {
     std::vector<std::thread> pool;
     pool.reserve(n_threads - 1);
-    for (unsigned int t = 1; t < n_threads; ++t)
-      pool.emplace_back(work, t);
+    try
+      {
+        for (unsigned int t = 1; t < n_threads; ++t)
+          pool.emplace_back(work, t);
+      }
+    catch (...)
+      {
+        // No thread to be had (std::system_error): stop, join the ones started, and report;
+        // a joinable std::thread destroyed unjoined would end the program.
+        stop = true;
+        for (auto &th : pool)
+          th.join();
+        throw;
+      }
     work(0);
     for (auto &th : pool)
       th.join();

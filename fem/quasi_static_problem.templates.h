@@ -434,13 +434,15 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
   // The material updates first, all of this rank's points (on material_threads_ threads), then
   // the assembly from their answers in cell order: the sums, hence the result, do not depend
   // on the number of threads. A point whose update fails (TrialStateError) fails the whole
-  // iterate; the points not yet started are not evaluated, but every rank still takes part in
-  // the collective calls.
+  // iterate, but the other points are still evaluated: which ones a stop would leave out
+  // depends on the threads' timing, and their work counts in the points' costs (load
+  // balancing), which must not. Every rank takes part in the collective calls either way.
   struct PointUpdate
   {
     MaterialPoint   *material;
     Tensor<2, 3>     H; // plane strain: the dim x dim gradient embedded in 3x3, out-of-plane zero
     MaterialResponse response;
+    bool             failed = false;
     std::string      failure;
   };
   std::vector<PointUpdate> updates;
@@ -454,7 +456,7 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
         const auto data = qp_data_.get_data(cell);
         for (unsigned int q = 0; q < n_q; ++q)
           {
-            PointUpdate u{data[q]->material.get(), {}, {}, {}};
+            PointUpdate u{data[q]->material.get(), {}, {}, false, {}};
             for (unsigned int i = 0; i < dim; ++i)
               for (unsigned int j = 0; j < dim; ++j)
                 u.H[i][j] = grads[q][i][j];
@@ -478,14 +480,15 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
       }
     catch (const TrialStateError &e)
       {
+        updates[k].failed  = true;
         updates[k].failure = e.what();
-        return false;
       }
+    return true;
   });
   parallel_times_.idle_threads += jobs.idle_thread_seconds;
   std::string failure;
   for (std::size_t k = 0; k < updates.size() && failure.empty(); ++k)
-    if (!updates[k].failure.empty())
+    if (updates[k].failed)
       {
         const auto        cell = owned_cells[k / n_q];
         const unsigned    q    = k % n_q;

@@ -345,6 +345,7 @@ struct SolverSection
   fem::LinearSolverSettings linear;
   fem::OutputSettings       output;
   std::vector<std::vector<double>> snapshot_points; ///< as written; checked against dim later [m]
+  int                       history_digits = 10; ///< significant digits in history.csv
 
   /// 'x, y; x, y' into points; a bad number names the entry and the value.
   static std::vector<std::vector<double>> parse_points(const std::string &text, const std::string &entry)
@@ -465,6 +466,9 @@ struct SolverSection
     app::declare(prm, "write vtu", "true", Bool(), "Write VTU/PVTU files and the PVD record.");
     app::declare(prm, "base name", "solution", Anything(), "Stem of the VTU/PVD file names.");
     app::declare(prm, "verbose", "true", Bool(), "Newton residuals of every step on stdout (rank 0).");
+    app::declare(prm, "history digits", "10", Integer(6, 17),
+                 "Significant digits of the numbers in history.csv [-]; 17 writes every double so that "
+                 "it reads back exactly (runs compared bit for bit).");
     app::declare(prm, "gauss point vtu", "true", Bool(),
                  "With every VTU of the mesh (whose stress, strain and material fields are the averages "
                  "over each element's quadrature points), write <base name>_gauss_points_NNNNN.vtu "
@@ -531,6 +535,7 @@ struct SolverSection
     output.write_vtu = prm.get_bool("write vtu");
     output.base_name = prm.get("base name");
     output.verbose   = prm.get_bool("verbose");
+    history_digits   = static_cast<int>(prm.get_integer("history digits"));
     output.gauss_points = prm.get_bool("gauss point vtu");
     snapshot_points     = parse_points(prm.get("snapshot points"), "snapshot points");
     for (const auto &v : dealii::Utilities::split_string_list(prm.get("snapshot steps")))
@@ -644,10 +649,10 @@ double interpolate_load_time(const std::vector<std::pair<double, double>> &point
   return lower->second + f * (upper->second - lower->second);
 }
 
-std::string csv_line(const std::vector<double> &v)
+std::string csv_line(const std::vector<double> &v, int digits)
 {
   std::ostringstream os;
-  os.precision(10);
+  os.precision(digits);
   for (std::size_t i = 0; i < v.size(); ++i)
     os << (i ? "," : "") << v[i];
   return os.str() + "\n";
@@ -858,7 +863,7 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
           row.insert(row.end(), {t, s});
         if (water_follows_time)
           row.push_back(material.dem_cells->water_content({0.0, 0.0, 0.0}, t));
-        history += csv_line(row);
+        history += csv_line(row, solver.history_digits);
         if (root)
           io::write_file_atomically(dir + "/history.csv", history);
       };

@@ -7,7 +7,8 @@ meniscus="$1"; prm="$2"
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 for n in 1 2; do
   sed -e "s|OUTDIR|$work/out$n|" -e 's/cells high         = 1/cells high         = 2/' "$prm" > "$work/case$n.prm"
-  echo "set material threads = $n" >> "$work/case$n.prm"
+  # 17 significant digits: every double of the history reads back exactly, so cmp is bitwise
+  printf 'set material threads = %s\nsubsection Output\n  set history digits = 17\nend\n' "$n" >> "$work/case$n.prm"
   # Unbound, so that the two threads may use two cores.
   mpiexec --allow-run-as-root --oversubscribe --bind-to none -np 1 "$meniscus" bvp "$work/case$n.prm" \
     > "$work/log$n" 2>&1 || { cat "$work/log$n"; exit 1; }

@@ -59,8 +59,8 @@ TEST(ConcurrentJobs, OneThreadRunsInOrderInTheCallingThread)
 TEST(ConcurrentJobs, TwoThreadsRunJobsAtTheSameTime)
 {
   // Each job waits (up to 10 s) until both have started: with one thread at a time this fails.
-  std::atomic<int> started{0};
-  bool             met = true;
+  std::atomic<int>  started{0};
+  std::atomic<bool> met{true};
   run_concurrently(identity(2), 2, [&](std::size_t) {
     ++started;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -70,28 +70,33 @@ TEST(ConcurrentJobs, TwoThreadsRunJobsAtTheSameTime)
       met = false;
     return true;
   });
-  EXPECT_TRUE(met);
+  EXPECT_TRUE(met.load());
 }
 
 TEST(ConcurrentJobs, AStopEndsTheJobsNotYetStarted)
 {
   for (const unsigned int threads : {1u, 2u})
     {
-      std::atomic<int> runs{0};
-      const auto       report = run_concurrently(identity(1000), threads, [&](std::size_t k) {
-        ++runs;
+      std::vector<std::atomic<int>> runs_of(1000);
+      const auto report = run_concurrently(identity(runs_of.size()), threads, [&](std::size_t k) {
+        ++runs_of[k];
         return k != 10;
       });
       EXPECT_TRUE(report.stopped);
-      // Jobs 0-10 on one thread. On two, the other thread's current job runs too (one beyond
-      // job 10 at most), and a job it had taken but not started when the stop came does not.
-      if (threads == 1)
-        EXPECT_EQ(runs.load(), 11);
-      else
+      int runs = 0;
+      for (const auto &n : runs_of)
         {
-          EXPECT_GE(runs.load(), 10);
-          EXPECT_LE(runs.load(), 12);
+          ASSERT_LE(n.load(), 1);
+          runs += n.load();
         }
+      // Jobs 0-10 on one thread. On two, the other thread goes on until it sees the stop (how
+      // far depends on the scheduling), and a job it had taken but not started then does not
+      // run: at least 10.
+      EXPECT_EQ(runs_of[10].load(), 1);
+      if (threads == 1)
+        EXPECT_EQ(runs, 11);
+      else
+        EXPECT_GE(runs, 10);
     }
 }
 

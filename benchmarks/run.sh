@@ -5,6 +5,7 @@
 #                    Meniscus built for this CPU and for generic x86-64
 #   kernel_ab REV [N] [dry|wet] [CHUNKS]  dem/ at REV against the working tree, in one process
 #   viscous_limit    the stability of eq. 2's viscous friction against the time step (the limit's figures)
+#   cell_image       a 400-grain cell's state as text (cell files) and as binary image (migration, checkpoints)
 #   relaxation       ways of relaxing one biaxial_512 cell after an increment: DEM steps against the curve
 #   fem_scaling      assembly and solve time per Newton iteration, 1e4 and 1e5 dofs, 1 and 2 ranks
 #   seed_table1      the seed paper's 15-run shear-box campaign (+ periodic cell); --quick: small
@@ -50,6 +51,7 @@ case "$name" in
       > /dev/null && cmake --build build-generic -j "$(nproc)" --target bench_lammps_compare > /dev/null
     build-generic/bin/bench_lammps_compare benchmarks/results/lammps_compare_generic.json "$@" ;;
   viscous_limit) build/bin/bench_viscous_limit benchmarks/results/viscous_limit.json ;;
+  cell_image) build/bin/bench_cell_image benchmarks/results/cell_image.json ;;
   relaxation) build/bin/bench_relaxation benchmarks/results/relaxation.json ;;
   seed_table1) q=""; for a in "$@"; do [ "$a" = --quick ] && q=_quick; done; build/bin/bench_seed_table1 results/seed_table1$q "$@" && /usr/bin/python3 benchmarks/seed_table1/plot_table1.py results/seed_table1$q benchmarks/results seed_table1$q ;;
   speed_vs_error) build/bin/bench_speed_vs_error benchmarks/results/speed_vs_error.json "$@" &&

@@ -441,8 +441,8 @@ void unpack_response(const std::vector<char> &buffer, std::size_t &position, dem
 
 void DemMaterialPoint::pack(std::vector<char> &buffer) const
 {
-  // Binary, not the cell's text format: a repartition packs every cell of a rank (~0.05 ms
-  // each, against ~3 ms through the text for 400 grains).
+  // Binary, not the cell's text format: a repartition packs every cell of a rank (~0.06 ms
+  // each, against ~4 ms through the text for 400 grains: benchmarks/run.sh cell_image).
   committed_.pack(buffer);
   fem::pack_value(buffer, committed_alpha_); // the secant ratio steers the next tangent
   // The measured cost travels with the cell (load balancing after a migration or a restart)

@@ -315,7 +315,8 @@ public:
   void        deserialize(const std::string &text, const std::string &name);
   /// The same state as serialize() as a binary image appended to `buffer` (native byte order):
   /// for moving cells between MPI ranks and into the checkpoints of the same build, where the
-  /// text costs ~1.3 ms to write and ~2 ms to read for a cell of 400 grains, against ~0.05 ms.
+  /// text costs ~1.4 ms to write and ~2.8 ms to read for a dry cell of 400 grains, against
+  /// ~0.06 ms for both (benchmarks/run.sh cell_image).
   /// Not a file format: no version, no validation beyond the buffer's length.
   void pack(std::vector<char> &buffer) const;
   /// Reads an image written by pack() from `buffer` at `position` and advances `position` past

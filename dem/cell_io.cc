@@ -337,8 +337,9 @@ void PeriodicCell::unpack(const std::vector<char> &buffer, std::size_t &position
                          std::to_string(r.size()) + " grains");
     }
   const auto n_pairs = rd.get<std::uint64_t>();
-  // 42 bytes per pair: a count the rest of the buffer cannot hold is refused before allocating.
-  if (n_pairs > rd.remaining() / 42)
+  // A count the rest of the buffer cannot hold is refused before allocating.
+  constexpr std::size_t pair_bytes = 2 * sizeof(std::int32_t) + 2 * sizeof(std::uint8_t) + sizeof(double) + sizeof(Vec3);
+  if (n_pairs > rd.remaining() / pair_bytes)
     throw InputError("cell image: truncated (declares " + std::to_string(n_pairs) + " pairs)");
   c.pairs_.resize(n_pairs);
   for (Pair &P : c.pairs_)

@@ -20,7 +20,7 @@ struct ConcurrentJobsReport
 /// thread). Each thread takes the next job that no thread has taken yet (dynamic scheduling),
 /// so that with the longest jobs first the threads finish together (the longest-processing-
 /// time rule: within 4/3 of the optimal makespan, Graham 1969). job(k) returns false to stop
-/// the jobs not yet started (a failed material update fails its whole assembly). Jobs must be
+/// the jobs not yet started. Jobs must be
 /// independent: job(k) and job(l) may run at the same time for k != l. An exception thrown by
 /// a job stops the jobs not yet started too, and is rethrown here, after every thread has
 /// finished; of several, the one of the job earliest in `order`.

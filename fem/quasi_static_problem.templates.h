@@ -476,7 +476,6 @@ double QuasiStaticProblem<dim>::assemble(double t, bool with_matrix)
     try
       {
         updates[k].response = updates[k].material->update(updates[k].H);
-        return true;
       }
     catch (const TrialStateError &e)
       {

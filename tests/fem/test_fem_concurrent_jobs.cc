@@ -77,9 +77,13 @@ TEST(ConcurrentJobs, AStopEndsTheJobsNotYetStarted)
 {
   for (const unsigned int threads : {1u, 2u})
     {
+      // Each job but the stopping one takes 1 ms, so that the other thread reaches the stop
+      // long before it could run the whole list.
       std::vector<std::atomic<int>> runs_of(1000);
       const auto report = run_concurrently(identity(runs_of.size()), threads, [&](std::size_t k) {
         ++runs_of[k];
+        if (k != 10)
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
         return k != 10;
       });
       EXPECT_TRUE(report.stopped);
@@ -96,7 +100,10 @@ TEST(ConcurrentJobs, AStopEndsTheJobsNotYetStarted)
       if (threads == 1)
         EXPECT_EQ(runs, 11);
       else
-        EXPECT_GE(runs, 10);
+        {
+          EXPECT_GE(runs, 10);
+          EXPECT_LT(runs, 500); // the stop reached the second thread (all 1000 without it)
+        }
     }
 }
 

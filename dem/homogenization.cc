@@ -196,6 +196,14 @@ private:
 };
 } // namespace
 
+double increment_size(const Mat3 &H, IncrementMeasure m)
+{
+  if (m == IncrementMeasure::largest_component)
+    return H.cwiseAbs().maxCoeff();
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(0.5 * (H + H.transpose()), Eigen::EigenvaluesOnly);
+  return es.eigenvalues().cwiseAbs().maxCoeff();
+}
+
 HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const HomogenizationSettings &s)
 {
   HomogenizedResponse r;
@@ -209,7 +217,8 @@ HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const Hom
     throw RunError("increment too large for a quasi-static cell run: its largest component is " +
                    std::to_string(big) + ", above the maximum strain per update " +
                    std::to_string(s.max_increment_strain));
-  const auto   n      = std::max<std::int64_t>(s.min_steps, static_cast<std::int64_t>(std::ceil(big / per_step)));
+  const double size   = increment_size(H, s.increment_measure);
+  const auto   n      = std::max<std::int64_t>(s.min_steps, static_cast<std::int64_t>(std::ceil(size / per_step)));
   const double own_damping = cell.local_damping;
   cell.max_grains = s.max_grains;
   cell.local_damping = s.increment_local_damping;

@@ -21,11 +21,31 @@ inline Vec6 energy_weighted(const Vec6 &e)
   return e.cwiseProduct((Vec6() << 1, 1, 1, 2, 2, 2).finished());
 }
 
+/// The size of an increment H by which apply_increment counts its DEM steps: both the inertial
+/// number's rate and max_strain_per_step bound this measure per step.
+enum class IncrementMeasure
+{
+  /// max_ij |H_ij|, rotation included (the default, and the measure of every figure measured
+  /// until 2026-12-21). Not objective: a shear of amount g along a band at angle a to the axes
+  /// counts g max(|cos a sin a|, cos^2 a, sin^2 a), from g/2 at 45 degrees to g along an axis.
+  largest_component,
+  /// max |eigenvalue| of sym(H), the largest principal strain: objective (the same for the same
+  /// deformation in any frame), and blind to the rigid rotation, which the cell's lattice
+  /// carries without dynamics (PeriodicCell::compute_forces sees only the stretching). Equal to
+  /// the default for stretches along the axes; g/2 for a shear of amount g in any orientation.
+  largest_principal_strain
+};
+
+/// Size of the increment H in the measure m [-].
+double increment_size(const Mat3 &H, IncrementMeasure m);
+
 struct HomogenizationSettings
 {
   /// Inertial number of the imposed deformation: sets the strain per step from
-  /// rate = I sqrt(p / rho_s) / <D> [-].
+  /// rate = I sqrt(p / rho_s) / <D> [-], applied to the measure below.
   double inertial_number = 1e-3;
+  /// What the rate and max_strain_per_step bound (see IncrementMeasure).
+  IncrementMeasure increment_measure = IncrementMeasure::largest_component;
   /// Upper bound of the strain increment per time step whatever p is [-].
   double max_strain_per_step = 1e-5;
   /// An increment whose largest |component| exceeds this is refused with a RunError before

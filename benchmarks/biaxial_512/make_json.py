@@ -104,7 +104,8 @@ j = {
     "dem_steps_per_update_max": c["dem_steps_per_update_max"],
     # where the DEM steps go (summary.json from 2026-12-16 on; None for older runs)
     **{k: c.get(k) for k in ("dem_steps_per_update_mean", "dem_steps_per_update_p90",
-                             "share_of_dem_steps_in_relaxation", "share_of_updates_unrelaxed",
+                             "share_of_dem_steps_in_relaxation", "share_of_dem_steps_in_longest_tenth_of_updates",
+                             "share_of_updates_unrelaxed",
                              "cell_update_wall_s_mean")},
     "share_of_wall_time_in_dem_busiest_rank": c["share_of_wall_time_in_dem_busiest_rank"],
     "switches": {

@@ -41,6 +41,13 @@ void declare_dem_cells(ParameterHandler &prm)
           "Inertial number of the imposed cell deformation [-]: sets the strain per DEM step.");
   declare(prm, "maximum strain per step", "1e-5", Double(1e-12, 1e-2),
           "Upper bound of the cell strain increment per DEM step [-].");
+  declare(prm, "increment measure", "largest component", Selection("largest component|largest principal strain"),
+          "What 'inertial number' and 'maximum strain per step' bound per DEM step: the largest "
+          "|component| of the displacement-gradient increment, rotation included (the default), "
+          "or its largest principal strain |eigenvalue of sym(H)|, which does not depend on the "
+          "frame and leaves out the rigid rotation (the cell's lattice carries it without "
+          "dynamics). Equal for stretches along the axes; for a shear along a band inclined to "
+          "the axes the first counts up to twice the second (doc/dem.md, Stress and control).");
   declare(prm, "minimum steps per update", "20", Integer(1), "DEM steps of an update at least [-].");
   declare(prm, "maximum strain per update", "0.2", Double(1e-6),
           "A Newton iterate that asks a cell for a larger strain increment than this (largest "
@@ -198,6 +205,9 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   auto &h = settings->homogenization;
   h.inertial_number     = prm.get_double("inertial number");
   h.max_strain_per_step = prm.get_double("maximum strain per step");
+  h.increment_measure   = prm.get("increment measure") == "largest component"
+                            ? dem::IncrementMeasure::largest_component
+                            : dem::IncrementMeasure::largest_principal_strain;
   h.min_steps           = prm.get_integer("minimum steps per update");
   h.max_increment_strain = prm.get_double("maximum strain per update");
   h.relax.ufr_tolerance    = prm.get_double("relax unbalanced force tolerance");

@@ -35,5 +35,9 @@ assert 0.0 <= unrelaxed <= 1.0
 # an unrelaxed run relaxed for all of its 500 steps, so they alone bound the mean from below
 assert relax_mean >= 500 * unrelaxed - 1e-9, "unrelaxed share %g inconsistent with %g relaxation steps" % (unrelaxed, relax_mean)
 assert c["cell_update_wall_s_mean"] > 0
+# the longest tenth of the updates holds at least a tenth of the steps, and at most all of them
+tenth = c["share_of_dem_steps_in_longest_tenth_of_updates"]
+print("share of DEM steps in the longest tenth of updates:", tenth)
+assert 0.1 - 1e-9 <= tenth <= 1.0 + 1e-9, tenth
 print("ok")
 PY

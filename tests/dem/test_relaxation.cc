@@ -145,3 +145,73 @@ TEST(RelaxMonitor, OncePerWindowIsTheWindowLoopBitForBit)
   EXPECT_GE(f.relax_steps, 50);
   EXPECT_LE(std::abs(fine.unbalanced_force_ratio()), 0.05);
 }
+
+namespace
+{
+Mat3 rotation_z(double a)
+{
+  Mat3 R = Mat3::Identity();
+  R(0, 0) = R(1, 1) = std::cos(a);
+  R(0, 1) = -std::sin(a);
+  R(1, 0) = std::sin(a);
+  return R;
+}
+} // namespace
+
+// The two measures of an increment, against what they are by hand: a shear of amount g along a
+// band at angle a, H = g t (x) n with t = (cos a, sin a, 0) and n = (-sin a, cos a, 0), whose
+// sym(H) has the principal values +-g/2 whatever a, and whose components are g cos a sin a,
+// g cos^2 a, g sin^2 a in magnitude.
+TEST(IncrementMeasure, PrincipalStrainIsObjectiveAndBlindToRotation)
+{
+  const double g = 3e-3;
+  for (const double a_deg : {0.0, 20.0, 45.0, 60.0, 90.0})
+    {
+      const double a = a_deg * M_PI / 180.0;
+      const Vec3   t(std::cos(a), std::sin(a), 0.0), n(-std::sin(a), std::cos(a), 0.0);
+      const Mat3   H = g * t * n.transpose();
+      EXPECT_NEAR(increment_size(H, IncrementMeasure::largest_principal_strain), 0.5 * g, 1e-15) << a_deg;
+      const double c = std::cos(a), s = std::sin(a);
+      EXPECT_NEAR(increment_size(H, IncrementMeasure::largest_component),
+                  g * std::max({std::abs(c * s), c * c, s * s}), 1e-15)
+        << a_deg;
+    }
+  // a rigid rotation (to first order: a skew H) has no principal strain; any stretch rotated
+  // into another frame keeps its measure
+  Mat3 W = Mat3::Zero();
+  W(0, 1) = 1e-2;
+  W(1, 0) = -1e-2;
+  EXPECT_EQ(increment_size(W, IncrementMeasure::largest_principal_strain), 0.0);
+  EXPECT_EQ(increment_size(W, IncrementMeasure::largest_component), 1e-2);
+  Mat3 E = Mat3::Zero();
+  E(0, 0) = -2e-3, E(1, 1) = 1.2e-3, E(2, 2) = 0.4e-3;
+  const Mat3 R = rotation_z(0.7);
+  EXPECT_NEAR(increment_size(R * E * R.transpose(), IncrementMeasure::largest_principal_strain), 2e-3, 1e-17);
+  EXPECT_NEAR(increment_size(E, IncrementMeasure::largest_component), 2e-3, 1e-17);
+  EXPECT_LT(increment_size(R * E * R.transpose(), IncrementMeasure::largest_component), 2e-3 * 0.99);
+}
+
+// The step count of an update follows the measure: the same shear along the x axis takes half
+// the increment steps by its principal strain, and a rotation alone only the minimum.
+TEST(IncrementMeasure, SetsTheStepsOfAnUpdate)
+{
+  const PeriodicCell c = loaded_packing();
+  HomogenizationSettings s;
+  s.inertial_number     = 1e-2;
+  s.max_strain_per_step = 1e-5;
+  s.min_steps           = 20;
+  s.relax.max_steps     = 0;
+  Mat3 H  = Mat3::Zero();
+  H(0, 1) = 2e-3;
+  PeriodicCell a = c, b = c;
+  const auto by_component = apply_increment(a, H, s);
+  s.increment_measure     = IncrementMeasure::largest_principal_strain;
+  const auto by_principal = apply_increment(b, H, s);
+  ASSERT_GT(by_component.steps, 2 * s.min_steps);
+  EXPECT_EQ(by_principal.steps, (by_component.steps + 1) / 2); // ceil(x / 2) of ceil(x)
+  Mat3 W  = Mat3::Zero();
+  W(0, 1) = 2e-3;
+  W(1, 0) = -2e-3;
+  PeriodicCell r = c;
+  EXPECT_EQ(apply_increment(r, W, s).steps, s.min_steps);
+}

@@ -27,6 +27,7 @@
 #   biaxial_512_trust_region_surrogate   that, with the surrogate of biaxial_512_surrogate (fastest)
 #   biaxial_512_update_dt      that, with the updates at twice the time step (stops at 9.2 % here)
 #   biaxial_512_threads        biaxial_512_trust_region_surrogate on 2 ranks x 2 material threads, unbound
+#   biaxial_512_fast           that, with relaxations capped at 500 steps and one line-search halving
 #   biaxial_512_ranks   its first load steps on 1 and on 2 ranks: parallel efficiency, time shares
 # Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
 set -euo pipefail
@@ -57,7 +58,7 @@ case "$name" in
   speed_vs_error) build/bin/bench_speed_vs_error benchmarks/results/speed_vs_error.json "$@" &&
     /usr/bin/python3 benchmarks/speed_vs_error/report.py benchmarks/results/speed_vs_error.json benchmarks/results ;;
   fem_scaling) mpiexec --allow-run-as-root --oversubscribe -np 2 build/bin/bench_fem_scaling "$@" ;;
-  biaxial_512|biaxial_512_mass_scaling|biaxial_512_surrogate|biaxial_512_trust_region|biaxial_512_trust_region_surrogate|biaxial_512_update_dt|biaxial_512_threads)
+  biaxial_512|biaxial_512_mass_scaling|biaxial_512_surrogate|biaxial_512_trust_region|biaxial_512_trust_region_surrogate|biaxial_512_update_dt|biaxial_512_threads|biaxial_512_fast)
     # one real run on 2 ranks; every figure of the JSON comes from its summary.json and history.csv
     # BIAXIAL_512_WALL_LIMIT=S: stop cleanly after the first load step ending after S seconds
     # (the JSON then says completed = false and how far it got)
@@ -67,7 +68,7 @@ case "$name" in
       prm=results/${name}_limited.prm
     fi
     # material threads need cores of their own: Open MPI would bind each rank to one
-    bind=""; [ "$name" = biaxial_512_threads ] && bind="--bind-to none"
+    bind=""; case $name in biaxial_512_threads|biaxial_512_fast) bind="--bind-to none" ;; esac
     mpiexec --allow-run-as-root --oversubscribe $bind -np 2 "${BUILD_DIR:-build}/bin/meniscus" bvp "$prm" "$@" \
       > results/$name.log 2>&1 || { tail -30 results/$name.log; exit 1; }
     wall=$(python3 -c "import time,sys; print(time.time() - float(sys.argv[1]))" "$t0")

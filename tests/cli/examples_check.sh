@@ -17,7 +17,7 @@ for pair in bvp:bvp rve:rve shear_box:shear-box; do
     n=$((n + 1))
   done
 done
-[ "$n" -ge 30 ] || { echo "FAIL: checked $n files, expected the 30 shipped"; exit 1; }
+[ "$n" -ge 31 ] || { echo "FAIL: checked $n files, expected the 31 shipped"; exit 1; }
 # the check must see a misspelt entry (exit 2, bad input, naming the entry) and run nothing
 printf 'include examples/bvp/biaxial_dry.prm\nset output directory = %s/never\nsubsection DEM cells\n  set inertial numbr = 1e-3\nend\n' \
   "$work" > "$work/typo.prm"

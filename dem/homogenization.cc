@@ -213,6 +213,8 @@ HomogenizedResponse apply_increment(PeriodicCell &cell, const Mat3 &H, const Hom
   const double rate   = s.inertial_number * std::sqrt(p / cell.material.density) / d_mean;
   const double per_step = std::min(rate * cell.dt, s.max_strain_per_step * scaling.dt_ratio());
   const double big    = H.cwiseAbs().maxCoeff();
+  if (!std::isfinite(big))
+    throw RunError("increment is not finite: its largest component is " + std::to_string(big));
   if (!(big <= s.max_increment_strain))
     throw RunError("increment too large for a quasi-static cell run: its largest component is " +
                    std::to_string(big) + ", above the maximum strain per update " +

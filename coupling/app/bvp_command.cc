@@ -1225,15 +1225,16 @@ int run_dim(ParameterHandler &prm, const std::string &dir, const ProblemParamete
               const double steps_sum = std::accumulate(n.begin(), n.end(), 0.0);
               c.set("dem_steps_per_update_mean", steps_sum / n.size());
               c.set("dem_steps_per_update_p90", quantile(n, 0.9));
-              {
-                // The longest tenth of the updates (in biaxial_512, the shear band's cells with
-                // their large increments and long relaxations) against all of them.
-                std::vector<double> longest(n);
-                const auto tenth = static_cast<std::ptrdiff_t>(std::ceil(0.1 * longest.size()));
-                std::nth_element(longest.begin(), longest.begin() + tenth - 1, longest.end(), std::greater<>());
-                c.set("share_of_dem_steps_in_longest_tenth_of_updates",
-                      std::accumulate(longest.begin(), longest.begin() + tenth, 0.0) / std::max(steps_sum, 1.0));
-              }
+              if (!n.empty())
+                {
+                  // The longest tenth of the updates (in biaxial_512, the shear band's cells
+                  // with their large increments and long relaxations) against all of them.
+                  std::vector<double> longest(n);
+                  const auto tenth = static_cast<std::ptrdiff_t>(std::ceil(0.1 * longest.size()));
+                  std::nth_element(longest.begin(), longest.begin() + tenth - 1, longest.end(), std::greater<>());
+                  c.set("share_of_dem_steps_in_longest_tenth_of_updates",
+                        std::accumulate(longest.begin(), longest.begin() + tenth, 0.0) / std::max(steps_sum, 1.0));
+                }
               c.set("share_of_dem_steps_in_relaxation",
                     std::accumulate(relax.begin(), relax.end(), 0.0) / std::max(steps_sum, 1.0));
               c.set("share_of_updates_unrelaxed", double(unrelaxed) / w.size());

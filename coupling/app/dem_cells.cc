@@ -46,8 +46,11 @@ void declare_dem_cells(ParameterHandler &prm)
           "|component| of the displacement-gradient increment, rotation included (the default), "
           "or its largest principal strain |eigenvalue of sym(H)|, which does not depend on the "
           "frame and leaves out the rigid rotation (the cell's lattice carries it without "
-          "dynamics). Equal for stretches along the axes; for a shear along a band inclined to "
-          "the axes the first counts up to twice the second (doc/dem.md, Stress and control).");
+          "dynamics). Equal for stretches along the axes; for a shear of engineering strain g "
+          "the first counts g along an axis, 0.75 g at 60 degrees and g/2 at 45, the second "
+          "g/2 in any orientation, so at the same inertial number it shears up to twice as fast "
+          "(doc/dem.md, Stress and control). 'maximum strain per update' and the Newton trust "
+          "region keep the largest component.");
   declare(prm, "minimum steps per update", "20", Integer(1), "DEM steps of an update at least [-].");
   declare(prm, "maximum strain per update", "0.2", Double(1e-6),
           "A Newton iterate that asks a cell for a larger strain increment than this (largest "

@@ -2,6 +2,7 @@
 // whole window, tested once per window or more often, never before one window has passed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -208,7 +209,9 @@ TEST(IncrementMeasure, SetsTheStepsOfAnUpdate)
   s.increment_measure     = IncrementMeasure::largest_principal_strain;
   const auto by_principal = apply_increment(b, H, s);
   ASSERT_GT(by_component.steps, 2 * s.min_steps);
-  EXPECT_EQ(by_principal.steps, (by_component.steps + 1) / 2); // ceil(x / 2) of ceil(x)
+  // ceil(x / 2) against ceil(x): equal to (ceil(x) + 1) / 2, give or take one step for the
+  // round-off of the eigenvalue when x is a whole number
+  EXPECT_NEAR(by_principal.steps, (by_component.steps + 1) / 2, 1);
   Mat3 W  = Mat3::Zero();
   W(0, 1) = 2e-3;
   W(1, 0) = -2e-3;

@@ -27,7 +27,7 @@
 #   biaxial_512_trust_region_surrogate   that, with the surrogate of biaxial_512_surrogate (fastest)
 #   biaxial_512_update_dt      that, with the updates at twice the time step (stops at 9.2 % here)
 #   biaxial_512_threads        biaxial_512_trust_region_surrogate on 2 ranks x 2 material threads, unbound
-#   biaxial_512_fast           that, with relaxations capped at 500 steps and one line-search halving
+#   biaxial_512_fast           that, with relaxations capped at 300 steps and one line-search halving
 #   biaxial_512_ranks   its first load steps on 1 and on 2 ranks: parallel efficiency, time shares
 # Results: benchmarks/results/NAME.json (plus whatever the benchmark prints).
 set -euo pipefail

@@ -84,7 +84,6 @@ int main(int argc, char **argv)
                    "after its 2000 steps of shear");
   out.set("timing", "median of 9 rounds of 50 calls, processor time of the process");
   out.set("results", rows);
-  io::write_file_atomically(argv[1], out.str() + "\n");
-  std::printf("wrote %s\n", argv[1]);
+  bench::write_results(argv[1], out);
   return 0;
 }

@@ -252,7 +252,6 @@ int main(int argc, char **argv)
           "kernel, physically the same), 10 pairs of interleaved 1000-step chunks");
   out.set("targets", "1000 grains: dry >= 1.5e7, wet >= 1e7 particle-steps/s; no worse per grain at 8000");
   out.set("results", rows);
-  io::write_file_atomically(argv[1], out.str() + "\n");
-  std::printf("wrote %s\n", argv[1]);
+  bench::write_results(argv[1], out);
   return 0;
 }

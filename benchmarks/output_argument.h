@@ -1,10 +1,13 @@
-// The command-line arguments shared by the benchmark programs: the output, and grain counts.
+// The command-line arguments shared by the benchmark programs (the output, and grain counts),
+// and the writing of their JSON.
 #pragma once
 
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <vector>
+
+#include "dem/io.h"
 
 namespace meniscus::bench
 {
@@ -39,5 +42,13 @@ inline bool size_arguments(int argc, char **argv, int first, const std::vector<s
   if (sizes.empty())
     sizes = fallback;
   return true;
+}
+
+/// Writes a benchmark's JSON to `path` atomically (temp file, then rename: an earlier result is
+/// never left half overwritten) and says so on stdout.
+inline void write_results(const char *path, const io::Json &out)
+{
+  io::write_file_atomically(path, out.str() + "\n");
+  std::printf("wrote %s\n", path);
 }
 } // namespace meniscus::bench

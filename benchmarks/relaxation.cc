@@ -256,7 +256,6 @@ int main(int argc, char **argv)
   out.set("lateral_strain_per_increment", lateral);
   out.set("peak_q_default_Pa", peak);
   out.set("results", rows);
-  io::write_file_atomically(argv[1], out.str() + "\n");
-  std::printf("wrote %s\n", argv[1]);
+  bench::write_results(argv[1], out);
   return 0;
 }

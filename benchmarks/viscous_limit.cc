@@ -63,7 +63,6 @@ int main(int argc, char **argv)
                    "viscous Coulomb friction gamma_t = 0.5 N s/m, the same physical time at every S");
   out.set("limit", "S = 7 gamma_t dt / m_min <= 0.5 (law::viscous_friction_time_step_limit)");
   out.set("results", rows);
-  io::write_file_atomically(argv[1], out.str() + "\n");
-  std::printf("wrote %s\n", argv[1]);
+  bench::write_results(argv[1], out);
   return 0;
 }

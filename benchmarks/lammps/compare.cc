@@ -271,8 +271,7 @@ int main(int argc, char **argv)
                              "Debian's LAMMPS built for generic x86-64, Meniscus as built (-march=native unless "
                              "MENISCUS_NATIVE=OFF)");
       out.set("results", rows);
-      io::write_file_atomically(argv[1], out.str() + "\n");
-      std::printf("wrote %s\n", argv[1]);
+      bench::write_results(argv[1], out);
     }
   catch (const std::exception &e)
     {

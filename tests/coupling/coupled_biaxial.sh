@@ -35,9 +35,13 @@ assert 0.0 <= unrelaxed <= 1.0
 # an unrelaxed run relaxed for all of its 500 steps, so they alone bound the mean from below
 assert relax_mean >= 500 * unrelaxed - 1e-9, "unrelaxed share %g inconsistent with %g relaxation steps" % (unrelaxed, relax_mean)
 assert c["cell_update_wall_s_mean"] > 0
-# the longest tenth of the updates holds at least a tenth of the steps, and at most all of them
+# the longest tenth of the updates holds at least a tenth of the steps, and at most all of them;
+# it holds the longest update, and no more than ceil(N / 10) updates of the longest's length
 tenth = c["share_of_dem_steps_in_longest_tenth_of_updates"]
 print("share of DEM steps in the longest tenth of updates:", tenth)
 assert 0.1 - 1e-9 <= tenth <= 1.0 + 1e-9, tenth
+total = n_mean * c["cell_updates"]
+assert tenth >= n_max / total - 1e-9, (tenth, n_max, total)
+assert tenth <= math.ceil(0.1 * c["cell_updates"]) * n_max / total + 1e-9, (tenth, n_max, total)
 print("ok")
 PY

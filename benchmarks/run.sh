@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The one entry point for every benchmark:  benchmarks/run.sh NAME [args]
 #   dem_throughput   particle-steps/s of the periodic cell, dry and wet, 1000 and 8000 grains
+#   shear_box_throughput   particle-steps/s of the seed campaign's shear box (7307 grains), dry and wet
 #   lammps_compare   the dry throughput scene in Meniscus and in LAMMPS (gran/hooke/history), same packing,
 #                    Meniscus built for this CPU and for generic x86-64
 #   kernel_ab REV [N] [dry|wet] [CHUNKS]  dem/ at REV against the working tree, in one process
@@ -39,6 +40,7 @@ scripts/setup.sh >/dev/null
 mkdir -p benchmarks/results
 case "$name" in
   dem_throughput) build/bin/bench_dem_throughput benchmarks/results/dem_throughput.json "$@" ;;
+  shear_box_throughput) build/bin/bench_shear_box_throughput benchmarks/results/shear_box_throughput.json "$@" ;;
   kernel_ab) benchmarks/kernel_ab/run.sh "$@" ;;
   lammps_compare)
     # Debian's LAMMPS (the package lammps) is needed by this benchmark alone

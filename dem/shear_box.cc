@@ -324,10 +324,41 @@ void ShearBox::rebuild()
         ++water.ruptured;
       }
   disp_since_build_.assign(n, Vec3::Zero());
+  near_valid_     = false;
   max_disp2_      = 0.0;
   u_at_build_     = displacement;
   plate_at_build_ = plate_z;
   ++n_rebuilds_;
+}
+
+bool ShearBox::near_list_expired() const
+{
+  // A grain pair left out was at least near_margin_ beyond contact; its gap has since shrunk by
+  // at most twice the largest motion of a grain. Wall pairs are never left out.
+  return near_margin_ != near_margin_fraction * skin_ || 2.0 * near_disp_ > 0.9 * near_margin_;
+}
+
+void ShearBox::build_near_list()
+{
+  near_margin_ = near_margin_fraction * skin_;
+  near_.clear();
+  for (std::size_t p = 0; p < pairs_.size(); ++p)
+    {
+      BoxPair &P = pairs_[p];
+      bool keep = P.wall >= 0 || (P.state & Pair::has_bridge);
+      if (!keep)
+        {
+          const double reach = grains.r[P.i] + grains.r[P.j] + near_margin_;
+          keep = branch(P).squaredNorm() < reach * reach;
+        }
+      if (keep)
+        near_.push_back(static_cast<std::uint32_t>(p));
+      else if (P.state)
+        P.state = 0, P.u_t.setZero();
+    }
+  near_disp_  = 0.0;
+  near_valid_ = true;
+  ++n_near_builds_;
 }
 
 void ShearBox::run(std::int64_t n)
@@ -344,14 +375,19 @@ void ShearBox::run(std::int64_t n)
 template <TangentialLaw tangential, bool wet>
 void ShearBox::compute_forces()
 {
+  // Plain scalars and coordinate arrays: with Eigen 3-vectors GCC spills them to the stack and
+  // reloads them packed after scalar stores, which stalls on store forwarding at every pair.
   Grains &g = grains;
-  for (std::size_t i = 0; i < g.size(); ++i)
-    g.f[i] = g.m[i] * gravity;
-  std::fill(g.t.begin(), g.t.end(), Vec3::Zero());
+  const std::size_t n = g.size();
+  const double *x = g.x.data()->data(), *v = g.v.data()->data(), *wv = g.w.data()->data();
+  const double *r = g.r.data();
+  double *f = g.f.data()->data(), *t = g.t.data()->data();
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c)
+      f[3 * i + c] = g.m[i] * gravity[c], t[3 * i + c] = 0.0;
   std::fill(wall_force_.begin(), wall_force_.end(), Vec3::Zero());
-  const auto   w    = walls();
-  const Vec3   wall_velocity[3] = {Vec3::Zero(), Vec3(shear_velocity, 0, 0),
-                                   Vec3(shear_velocity, 0, plate_vz)};
+  const auto   walls_now = walls();
+  const law::Xyz wall_velocity[3] = {{0.0, 0.0, 0.0}, {shear_velocity, 0.0, 0.0}, {shear_velocity, 0.0, plate_vz}};
   const double k_n  = material.normal_stiffness;
   const double k_t  = material.tangential_stiffness;
   const double g_t  = material.tangential_viscosity;
@@ -359,39 +395,50 @@ void ShearBox::compute_forces()
   double sum_f = 0.0;
   std::int64_t n_c = 0, n_wc = 0, n_b = 0, n_wb = 0;
 
-  for (std::size_t p = 0; p < pairs_.size(); ++p)
+  if (!near_valid_ || near_list_expired())
+    build_near_list();
+  for (const std::uint32_t p : near_)
     {
       BoxPair &P = pairs_[p];
       const bool is_wall = P.wall >= 0;
       bool bridged = false;
       if constexpr (wet)
         bridged = P.state & Pair::has_bridge;
-      Vec3   nrm, vrel;
+      law::Xyz nrm, vrel;
       double gap, rsum, li = 0.0, lj, mu;
       const int j = P.j;
+      const double *xj = x + 3 * j, *vj = v + 3 * j, *wj = wv + 3 * j;
       if (!is_wall)
         {
-          const Vec3   b  = branch(P);
-          const double d2 = b.squaredNorm();
-          rsum = g.r[P.i] + g.r[j];
+          const int     i  = P.i;
+          const double *xi = x + 3 * i, *vi = v + 3 * i, *wi = wv + 3 * i;
+          const double b0 = xj[0] - xi[0], b2 = xj[2] - xi[2];
+          double       b1 = xj[1] - xi[1];
+          b1 -= width * std::round(b1 / width); // minimum image along y, as branch()
+          const double d2 = b0 * b0 + b1 * b1 + b2 * b2;
+          rsum = r[i] + r[j];
           if (d2 >= rsum * rsum && !bridged)
             {
               if (P.state)
                 P.state = 0, P.u_t.setZero();
               continue;
             }
-          const double d = std::sqrt(d2);
-          nrm  = b / d;
+          const double d = std::sqrt(d2), inv_d = 1.0 / d;
+          nrm  = {b0 * inv_d, b1 * inv_d, b2 * inv_d};
           gap  = d - rsum;
-          li   = g.r[P.i] + 0.5 * gap;
-          lj   = g.r[j] + 0.5 * gap;
-          vrel = g.v[j] - g.v[P.i] - (li * g.w[P.i] + lj * g.w[j]).cross(nrm);
+          li   = r[i] + 0.5 * gap;
+          lj   = r[j] + 0.5 * gap;
+          // v_rel = v_j - v_i - (l_i w_i + l_j w_j) x n
+          const double a0 = li * wi[0] + lj * wj[0], a1 = li * wi[1] + lj * wj[1], a2 = li * wi[2] + lj * wj[2];
+          vrel = {vj[0] - vi[0] - (a1 * nrm.z - a2 * nrm.y), vj[1] - vi[1] - (a2 * nrm.x - a0 * nrm.z),
+                  vj[2] - vi[2] - (a0 * nrm.y - a1 * nrm.x)};
           mu   = material.friction;
         }
       else
         {
           double dist;
-          if (!wall_geometry(w[P.wall], g.x[j], nrm, dist) || (dist >= g.r[j] && !bridged))
+          Vec3   wn;
+          if (!wall_geometry(walls_now[P.wall], g.x[j], wn, dist) || (dist >= r[j] && !bridged))
             {
               if (bridged)
                 {
@@ -404,35 +451,49 @@ void ShearBox::compute_forces()
                 P.state = 0, P.u_t.setZero();
               continue;
             }
-          rsum = 2.0 * g.r[j]; // mirror-image grain, for the water share
-          gap  = dist - g.r[j];
-          lj   = g.r[j] + 0.5 * gap;
-          vrel = g.v[j] - wall_velocity[w[P.wall].group] - lj * g.w[j].cross(nrm);
+          nrm  = law::to_xyz(wn);
+          rsum = 2.0 * r[j]; // mirror-image grain, for the water share
+          gap  = dist - r[j];
+          lj   = r[j] + 0.5 * gap;
+          const law::Xyz &vw = wall_velocity[walls_now[P.wall].group];
+          const double a0 = lj * wj[0], a1 = lj * wj[1], a2 = lj * wj[2];
+          vrel = {vj[0] - vw.x - (a1 * nrm.z - a2 * nrm.y), vj[1] - vw.y - (a2 * nrm.x - a0 * nrm.z),
+                  vj[2] - vw.z - (a0 * nrm.y - a1 * nrm.x)};
           mu   = wall_friction;
         }
 
-      Vec3 force = Vec3::Zero(); // on j
+      double F0 = 0.0, F1 = 0.0, F2 = 0.0; // on j
       if (gap < 0.0)
         {
-          const double vn = vrel.dot(nrm);
+          const double vn = vrel.x * nrm.x + vrel.y * nrm.y + vrel.z * nrm.z;
           const double fn = law::normal_spring_dashpot(k_n, P.gamma_n, gap, vn);
-          const Vec3   vs = vrel - vn * nrm;
-          Vec3 ft;
+          const law::Xyz vs{vrel.x - vn * nrm.x, vrel.y - vn * nrm.y, vrel.z - vn * nrm.z};
+          law::Xyz ft;
           bool slide;
           if constexpr (tangential == TangentialLaw::cundall_strack)
-            slide = law::cundall_strack(k_t, mu, fn, nrm, vs, step, P.u_t, ft);
+            {
+              law::Xyz u{P.u_t[0], P.u_t[1], P.u_t[2]};
+              slide = law::cundall_strack(k_t, mu, fn, nrm, vs, step, u, ft);
+              P.u_t = Vec3(u.x, u.y, u.z);
+            }
           else
             {
               ft    = law::viscous_coulomb(g_t, mu, fn, vs);
-              slide = fn > 0.0 && ft.squaredNorm() >= (mu * fn) * (mu * fn) * (1.0 - 1e-12);
+              slide = fn > 0.0 && ft.x * ft.x + ft.y * ft.y + ft.z * ft.z >= (mu * fn) * (mu * fn) * (1.0 - 1e-12);
             }
           P.state = static_cast<std::uint8_t>((P.state & Pair::has_bridge) | Pair::in_contact |
                                               (slide ? Pair::sliding : 0));
-          force = fn * nrm + ft;
-          const Vec3 nxf = nrm.cross(ft);
-          g.t[j] -= lj * nxf;
+          F0 = fn * nrm.x + ft.x, F1 = fn * nrm.y + ft.y, F2 = fn * nrm.z + ft.z;
+          // Torques -l (n x f_t) on both grains (the normal force has no moment).
+          const double x0 = nrm.y * ft.z - nrm.z * ft.y, x1 = nrm.z * ft.x - nrm.x * ft.z,
+                       x2 = nrm.x * ft.y - nrm.y * ft.x;
+          double *tj = t + 3 * j;
+          tj[0] -= lj * x0, tj[1] -= lj * x1, tj[2] -= lj * x2;
           if (!is_wall)
-            g.t[P.i] -= li * nxf;
+            {
+              double *ti = t + 3 * P.i;
+              ti[0] -= li * x0, ti[1] -= li * x1, ti[2] -= li * x2;
+            }
           sum_f += fn;
           is_wall ? ++n_wc : ++n_c;
         }
@@ -444,19 +505,24 @@ void ShearBox::compute_forces()
 
       if constexpr (wet)
         {
-          const double r1         = is_wall ? g.r[j] : g.r[P.i];
+          const double r1         = is_wall ? r[j] : r[P.i];
           const bool   may_bridge = !is_wall || wall_bridges;
-          if (update_bridge(water, material, P.state, P.bridge, gap, rsum, r1, g.r[j], may_bridge))
+          if (update_bridge(water, material, P.state, P.bridge, gap, rsum, r1, r[j], may_bridge))
             {
-              force += law::capillary_force(P.bridge.law, gap) * nrm;
+              const double fc = law::capillary_force(P.bridge.law, gap);
+              F0 += fc * nrm.x, F1 += fc * nrm.y, F2 += fc * nrm.z;
               is_wall ? ++n_wb : ++n_b;
             }
         }
-      g.f[j] += force;
+      double *fj = f + 3 * j;
+      fj[0] += F0, fj[1] += F1, fj[2] += F2;
       if (is_wall)
-        wall_force_[P.wall] -= force;
+        wall_force_[P.wall] -= Vec3(F0, F1, F2);
       else
-        g.f[P.i] -= force;
+        {
+          double *fi = f + 3 * P.i;
+          fi[0] -= F0, fi[1] -= F1, fi[2] -= F2;
+        }
     }
   sum_contact_force_ = sum_f;
   n_contacts_ = n_c, n_wall_contacts_ = n_wc, n_bridges_ = n_b, n_wall_bridges_ = n_wb;
@@ -485,6 +551,12 @@ void ShearBox::integrate()
       max_d2 = std::max(max_d2, disp_since_build_[i].squaredNorm());
     }
   max_disp2_ = max_d2;
+  // A sum of per-step maxima: no grain has moved farther since the near list was drawn. In a
+  // loop of its own, so that the position update above compiles as before.
+  double max_v2 = 0.0;
+  for (const auto &v : g.v)
+    max_v2 = std::max(max_v2, v.squaredNorm());
+  near_disp_ += dt * std::sqrt(max_v2);
   if (!plate_fixed)
     {
       // Dead weight: M dv/dt = F_grains - W (W includes the plate's own weight).
@@ -687,6 +759,9 @@ void ShearBox::load_sample(const std::string &path)
       grains.v.back() = Vec3(q[3], q[4], q[5]);
       grains.w.back() = Vec3(q[6], q[7], q[8]);
     }
+  // The pair loop reads its neighbours from cache when grains near in space are near in
+  // memory; a sample written before this numbering (or by deposition) may be in any order.
+  grains.sort_spatially(Vec3(length, width, plate_z).asDiagonal());
   pairs_.clear();
   n_rebuilds_ = 0;
   water.make_dry();
@@ -831,6 +906,8 @@ void fill_box_randomly(ShearBox &box, const std::vector<double> &diameters, doub
                        std::to_string(box.length) + " x " + std::to_string(box.width) + " x " +
                        std::to_string(height) + " m); give it more height");
     }
+  // Inserted in order of size at random places; numbered in space order for the pair loop.
+  box.grains.sort_spatially(Vec3(box.length, box.width, height).asDiagonal());
 }
 namespace
 {

@@ -96,6 +96,12 @@ public:
   std::int64_t step_count = 0;
   double   local_damping = 0.0;  ///< Cundall non-viscous damping alpha [-] (preparation only)
   double   skin_factor = 0.15;   ///< Verlet skin / mean diameter [-]
+  /// Margin of the near-pair list, as a fraction of the Verlet skin [-]. A step visits only the
+  /// grain pairs that were within this margin of contact, or bridged, when the near list was
+  /// last drawn (and every wall pair); the list is drawn again before an excluded pair could
+  /// touch. The skin must also cover the bridges' reach, which only bridged pairs use: most of
+  /// the Verlet list is then out of reach. Any margin gives the same results bit for bit.
+  double   near_margin_fraction = 0.25;
   WaterState water;
   WettingReach wetting = WettingReach::contacts; ///< pairs bridged by set_water_content()
   PhaseTimes times;
@@ -141,6 +147,8 @@ public:
   std::int64_t n_bridges() const { return n_bridges_; }        ///< grain-grain
   std::int64_t n_wall_bridges() const { return n_wall_bridges_; }
   std::int64_t n_rebuilds() const { return n_rebuilds_; }
+  std::int64_t n_near_builds() const { return n_near_builds_; } ///< times near_ was drawn
+  std::size_t  n_near_pairs() const { return near_.size(); }    ///< pairs the last step visited
   const std::vector<BoxPair> &pairs() const { return pairs_; }
   double unbalanced_force_ratio() const;
   double kinetic_energy() const;
@@ -169,6 +177,10 @@ private:
   void integrate();
   bool needs_rebuild() const;
   void rebuild();
+  /// Draws near_ from the pair list at the current positions; clears the state of the grain
+  /// pairs it leaves out (apart and unbridged: what the step's contact test would do).
+  void build_near_list();
+  bool near_list_expired() const;
   void update_range();
   /// Radii of a bond as the bridge law takes them (R1, R2); a wall bond is the grain's own
   /// radius twice (the wall is its mirror image), so R1 + R2 is the share's weight R_i + R_j.
@@ -176,6 +188,12 @@ private:
 
   std::vector<BoxPair> pairs_;      ///< grain-grain pairs first, then grain-wall pairs
   std::size_t          n_grain_pairs_ = 0;
+  /// Indices of the pairs a step visits (near_margin_fraction), in list order.
+  std::vector<std::uint32_t> near_;
+  bool   near_valid_  = false;
+  double near_disp_   = 0.0; ///< bound on any grain's motion since near_ was drawn [m]
+  double near_margin_ = 0.0; ///< the margin it was drawn with [m]
+  std::int64_t n_near_builds_ = 0;
   std::vector<Vec3>    disp_since_build_;
   std::vector<Vec3>    wall_force_ = std::vector<Vec3>(8, Vec3::Zero());
   double max_disp2_ = 0.0, wall_disp_ = 0.0, range_ = 0.0, skin_ = 0.0, r_max_ = 0.0;

@@ -5,13 +5,14 @@
 //
 // Usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water|fixed-share]
 //                           [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]
-//                           [--wetting contacts|rupture-distance]
+//                           [--wetting contacts|rupture-distance] [--inertial I]
 //
 // --travel sets the horizontal travel of the upper frame in mm (8 by default, 2.5 quick) and
 // --window-from the start of the residual window as a fraction of it (0.625: u in [5, 8] mm).
 // --waters (mass fractions, e.g. 0.01 for 1 %) and --stresses (Pa) replace the campaign's
 // 5 x 3 grid, e.g. to run a few cases further. --wetting rupture-distance also bridges the
-// pairs within reach at wetting (dem::WettingReach), an exploration of z.
+// pairs within reach at wetting (dem::WettingReach), an exploration of z. --inertial sets the
+// inertial number of the shear (box and cell; 3e-3 by default), to measure its effect.
 //
 // The grain parameters are set once here (and in examples/shear_box/main.prm), never per water
 // content: glass (rho_s = 2600 kg/m^3), k_n = 400 N/m (k_n/(sigma <D>) = 1200 at 200 Pa, the
@@ -34,6 +35,7 @@
 
 #include "benchmarks/output_argument.h"
 #include "benchmarks/parallel_for.h"
+#include "benchmarks/seed_table1/box_scene.h"
 #include "dem/control.h"
 #include "dem/io.h"
 #include "dem/program.h"
@@ -45,27 +47,7 @@ using meniscus::bench::parallel_for;
 
 namespace
 {
-constexpr double rho_s = 2600.0;
-
-Material grain_material()
-{
-  Material m;
-  m.density              = rho_s;
-  m.normal_stiffness     = 400.0;
-  m.damping_ratio        = law::damping_ratio_from_restitution(0.5);
-  m.friction             = 0.3;
-  m.tangential_law       = TangentialLaw::cundall_strack;
-  m.tangential_stiffness = 2.0 / 7.0 * m.normal_stiffness;
-  m.surface_tension      = 0.073;
-  m.contact_angle        = 0.0;
-  return m;
-}
-
-/// Shear velocity giving the inertial number I with the shear rate V / (2 h_zone) at sigma.
-double velocity_for(double inertial, double sigma, double h_zone, double d_mean)
-{
-  return inertial * 2.0 * h_zone / (d_mean * std::sqrt(rho_s / sigma));
-}
+constexpr double rho_s = bench::seed_rho_s;
 
 struct Case
 {
@@ -97,7 +79,7 @@ io::Json periodic_case(const Case &c, std::size_t n_grains, double inertial, dou
 {
   const auto t0 = std::chrono::steady_clock::now();
   PeriodicCell cell;
-  cell.material   = grain_material();
+  cell.material   = bench::seed_grain_material();
   cell.water.rule = water_rule;
   Program prog;
   prog.progress = false;
@@ -224,7 +206,7 @@ int main(int argc, char **argv)
 {
   const char *usage = "OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water|fixed-share]"
                       " [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]"
-                      " [--wetting contacts|rupture-distance]";
+                      " [--wetting contacts|rupture-distance] [--inertial I]";
   if (!bench::output_argument_ok("bench_seed_table1", argc > 1 ? argv[1] : nullptr, usage))
     return 2;
   const std::string out = argv[1];
@@ -233,6 +215,7 @@ int main(int argc, char **argv)
   WettingReach wetting = WettingReach::contacts;
   int jobs = 2;
   double travel_mm = 0.0, window_from = 0.0; // 0: the mode's default
+  double inertial = 3e-3;
   std::vector<double> stresses = {200.0, 300.0, 400.0};
   std::vector<double> waters   = {0.0, 0.0001, 0.001, 0.01, 0.025};
   for (int k = 2; k < argc; ++k)
@@ -272,6 +255,11 @@ int main(int argc, char **argv)
           if (!one_number("--travel", argv[++k], 0.1, 40.0, "mm", travel_mm))
             return 2;
         }
+      else if (!std::strcmp(argv[k], "--inertial") && k + 1 < argc)
+        {
+          if (!one_number("--inertial", argv[++k], 1e-5, 0.1, "(inertial number)", inertial))
+            return 2;
+        }
       else if (!std::strcmp(argv[k], "--window-from") && k + 1 < argc)
         {
           if (!one_number("--window-from", argv[++k], 0.05, 0.95, "(fraction of the travel)", window_from))
@@ -298,23 +286,13 @@ int main(int argc, char **argv)
 
   // The sample: the paper's 7307 grains in 40 x 40 mm (H = 22.6 mm at phi = 0.6), or a quick
   // one with the same grains and the same box shape (1500 grains, 23.4 x 23.4 mm).
-  ShearTestSpec base;
-  base.material      = grain_material();
-  base.water_rule    = water_rule;
-  base.wetting       = wetting;
-  base.wall_friction = 0.3;
-  base.sizes.d_min   = 0.8e-3;
-  base.sizes.d_max   = 2.5e-3;
-  base.n_grains      = quick ? 1500 : 7307;
-  base.length = base.width = quick ? 0.0234 : 0.04;
-  base.preparation_friction = 0.3;
-  base.preparation_stress   = 100.0;
-  base.travel        = travel_mm > 0.0 ? 1e-3 * travel_mm : quick ? 0.0025 : 0.008;
-  base.residual_from = window_from > 0.0 ? window_from : quick ? 0.5 : 0.625;
-  base.zone_half_thickness = 0.004; // ~5 <D> each side: the band of Fig. 4-type boxes
-  base.time_step_factor = 0.3;
-  base.max_relax_steps  = 10000;
-  const double inertial = 3e-3;
+  ShearTestSpec base = bench::seed_box_spec(quick);
+  base.water_rule = water_rule;
+  base.wetting    = wetting;
+  if (travel_mm > 0.0)
+    base.travel = 1e-3 * travel_mm;
+  if (window_from > 0.0)
+    base.residual_from = window_from;
 
   // 1. One deposited sample for all 15 runs (the paper wets one sample at several w).
   const auto t_prep = std::chrono::steady_clock::now();
@@ -343,7 +321,7 @@ int main(int argc, char **argv)
     ShearTestSpec spec = base;
     spec.water_content  = cases[k].w;
     spec.normal_stress  = cases[k].sigma;
-    spec.shear_velocity = velocity_for(inertial, cases[k].sigma, spec.zone_half_thickness, 1.65e-3);
+    spec.shear_velocity = bench::seed_velocity_for(inertial, cases[k].sigma, spec.zone_half_thickness, 1.65e-3);
     char name[64];
     std::snprintf(name, sizeof name, "/box/w%.4f_s%03.0f", cases[k].w, cases[k].sigma);
     std::filesystem::create_directories(out + name);

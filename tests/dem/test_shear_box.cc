@@ -87,7 +87,12 @@ TEST(ShearBoxWall, WallBridgeGivesSoulieForceWithMirrorRadius)
   EXPECT_LT(expected, 0.0);
 }
 
-// Reduced campaign: a few hundred grains, 2 water contents x 2 normal stresses, one sample.
+// Reduced campaign: a few hundred grains, 2 water contents x 2 normal stresses, on six
+// samples deposited with different seeds (each tau below is the mean over the six). One
+// 600-grain box is too small to pass or fail on its own: its residual tau moves by 20-70 Pa
+// with the round-off of the force sums (a summation order changed by a renumbering gave wet
+// cohesions of 1, 99 and 159 Pa and dry slopes of 0.43-0.62 on one sample), and a two-point
+// fit doubles that in c.
 TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
 {
   ShearTestSpec base;
@@ -108,70 +113,75 @@ TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
   base.travel = 0.0025;
   base.shear_velocity = 0.006; // I ~ 4e-3 over the 6 mm zone: a regression, not a figure
   base.zone_half_thickness = 0.003;
-  base.sample_out = ::testing::TempDir() + "/box_sample.txt";
-  ShearTestSpec prep = base;
-  prep.travel = 1e-5;
-  prep.sheared_sample_out = ::testing::TempDir() + "/box_sheared.txt";
-  run_shear_test(prep); // prepares and saves the sample, and the sample after its short travel
-  {
-    ShearBox end;
-    end.load_sample(prep.sheared_sample_out);
-    EXPECT_EQ(end.grains.size(), base.n_grains);
-    // The shear stops at the first step that reaches the travel (a step is ~1e-5 s; 1 ms bounds it).
-    EXPECT_GE(end.displacement, prep.travel);
-    EXPECT_LT(end.displacement, prep.travel + prep.shear_velocity * 1e-3);
-  }
-  base.sample_out.clear();
-  base.sample_in = ::testing::TempDir() + "/box_sample.txt";
 
+  constexpr int n_seeds = 6;
   const double stresses[2] = {200.0, 400.0};
   const double waters[2]   = {0.0, 0.01};
-  double c[2], tan_phi[2], spread = 0.0, tau_std[2][2];
-  for (int k = 0; k < 2; ++k)
+  double tau[2][2] = {}, var[2][2] = {}, spread = 0.0;
+  for (int seed = 1; seed <= n_seeds; ++seed)
     {
-      double tau[2];
-      for (int s = 0; s < 2; ++s)
+      ShearTestSpec prep = base;
+      prep.seed       = static_cast<std::uint64_t>(seed);
+      prep.sample_out = ::testing::TempDir() + "/box_sample_" + std::to_string(seed) + ".txt";
+      prep.travel     = 1e-5;
+      prep.sheared_sample_out = ::testing::TempDir() + "/box_sheared.txt";
+      run_shear_test(prep); // prepares and saves the sample, and the sample after its short travel
+      if (seed == 1)
         {
-          ShearTestSpec spec = base;
-          spec.normal_stress = stresses[s];
-          spec.water_content = waters[k];
-          const auto r = run_shear_test(spec);
-          ASSERT_FALSE(r.nan_seen);
-          ASSERT_TRUE(std::isfinite(r.residual_shear_stress));
-          tau[s] = r.residual_shear_stress;
-          spread = std::max(spread, r.residual_shear_stress_std);
-          tau_std[k][s] = r.residual_shear_stress_std;
-          std::printf("w = %.3f sigma = %.0f Pa: tau = %.1f +- %.1f Pa, z = %.2f\n", waters[k],
-                      r.normal_stress, tau[s], r.residual_shear_stress_std, r.sample_end.z);
+          ShearBox end;
+          end.load_sample(prep.sheared_sample_out);
+          EXPECT_EQ(end.grains.size(), base.n_grains);
+          // The shear stops at the first step that reaches the travel (a step is ~1e-5 s; 1 ms bounds it).
+          EXPECT_GE(end.displacement, prep.travel);
+          EXPECT_LT(end.displacement, prep.travel + prep.shear_velocity * 1e-3);
         }
-      tan_phi[k] = (tau[1] - tau[0]) / (stresses[1] - stresses[0]);
-      c[k]       = tau[0] - tan_phi[k] * stresses[0];
+      for (int k = 0; k < 2; ++k)
+        for (int s = 0; s < 2; ++s)
+          {
+            ShearTestSpec spec = base;
+            spec.sample_in     = prep.sample_out;
+            spec.normal_stress = stresses[s];
+            spec.water_content = waters[k];
+            const auto r = run_shear_test(spec);
+            ASSERT_FALSE(r.nan_seen);
+            ASSERT_TRUE(std::isfinite(r.residual_shear_stress));
+            tau[k][s] += r.residual_shear_stress / n_seeds;
+            // The mean of a correlated series has a standard error of at most the series'
+            // standard deviation; the mean over independent samples, sqrt(sum s_i^2) / n.
+            var[k][s] += r.residual_shear_stress_std * r.residual_shear_stress_std / (n_seeds * n_seeds);
+            spread = std::max(spread, r.residual_shear_stress_std);
+            std::printf("seed %d w = %.3f sigma = %.0f Pa: tau = %.1f +- %.1f Pa, z = %.2f\n", seed, waters[k],
+                        r.normal_stress, r.residual_shear_stress, r.residual_shear_stress_std, r.sample_end.z);
+          }
     }
-  std::printf("dry: c = %.1f Pa tan phi = %.3f; wet: c = %.1f Pa tan phi = %.3f; row scatter %.1f Pa\n",
-              c[0], tan_phi[0], c[1], tan_phi[1], spread);
+  // Friction from the dry runs: they are steady from ~1 mm of travel on, where the wet ones
+  // are still in their post-peak softening (benchmarks/seed_table1/README.md), so that a wet
+  // two-point slope over this short travel reads the softening as friction.
+  const double tan_phi = (tau[0][1] - tau[0][0]) / (stresses[1] - stresses[0]);
+  const double c_dry   = tau[0][0] - tan_phi * stresses[0];
+  // The cohesion of the water: the wet excess over the dry strength at the same stresses, i.e.
+  // c_wet - c_dry at the dry friction.
+  const double c_water = 0.5 * (tau[1][0] - tau[0][0] + tau[1][1] - tau[0][1]);
+  std::printf("dry: c = %.1f Pa, tan phi = %.3f; wet excess %.1f Pa; row scatter %.1f Pa\n", c_dry, tan_phi,
+              c_water, spread);
   // The paper's eq. 5 puts the wet cohesion of these grains at ~70 Pa (z ~ 4.4, phi ~ 0.6,
   // tan phi ~ 0.55): require it clearly above zero, and the dry cohesion (zero in theory) below
-  // half of it. The bound is set by the scatter of a 600-grain box: row means vary by +-20-70 Pa
-  // and a two-point fit doubles that in c; a dry c above c_wet / 2 would mean the measurement
-  // cannot tell wet from dry, which is what this test guards.
-  EXPECT_GT(c[1], 30.0);
-  EXPECT_LT(std::abs(c[0]), 0.5 * c[1]);
+  // half of it: a dry c above half the water's would mean the measurement cannot tell wet from
+  // dry, which is what this test guards.
+  EXPECT_GT(c_water, 30.0);
+  EXPECT_LT(std::abs(c_dry), 0.5 * c_water);
   // And the dry cohesion is zero within its own scatter. The two-point fit gives
-  // c = tau_0 (1 + a) - a tau_1 with a = sigma_0 / (sigma_1 - sigma_0); each tau is the mean of a
-  // correlated series whose standard error is at most the series' standard deviation, so
-  // sqrt((1 + a)^2 s_0^2 + a^2 s_1^2) bounds the standard error of c from above (measured: c = 29 Pa
-  // against 47 Pa). Two of those is the bound.
+  // c = tau_0 (1 + a) - a tau_1 with a = sigma_0 / (sigma_1 - sigma_0), so
+  // sqrt((1 + a)^2 e_0^2 + a^2 e_1^2), with e the bounds on the standard errors of the mean taus
+  // above, bounds the standard error of c from above. Two of those is the bound.
   const double a       = stresses[0] / (stresses[1] - stresses[0]);
-  const double c_error = std::hypot((1 + a) * tau_std[0][0], a * tau_std[0][1]);
-  EXPECT_LT(std::abs(c[0]), 2.0 * c_error) << "dry cohesion " << c[0] << " Pa, its standard error at most " << c_error;
+  const double c_error = std::hypot((1 + a) * std::sqrt(var[0][0]), a * std::sqrt(var[0][1]));
+  EXPECT_LT(std::abs(c_dry), 2.0 * c_error) << "dry cohesion " << c_dry << " Pa, its standard error at most " << c_error;
   // Frictional spheres (mu = 0.3) between frames: the residual friction of sphere packings is
-  // 0.3-0.45 in periodic shear, and the frames add 0.1-0.2; outside [0.3, 0.8] something is
-  // wrong with the forces or the stress measure, whatever the size.
-  for (double t : tan_phi)
-    {
-      EXPECT_GT(t, 0.3);
-      EXPECT_LT(t, 0.8);
-    }
+  // 0.3-0.45 in periodic shear, and the frames add 0.1-0.2 (more in a box of 10 <D>); outside
+  // [0.3, 0.8] something is wrong with the forces or the stress measure, whatever the size.
+  EXPECT_GT(tan_phi, 0.3);
+  EXPECT_LT(tan_phi, 0.8);
 }
 
 // Bad input names the parameter, its value and what is allowed (InputError: exit code 2).
@@ -293,4 +303,61 @@ TEST(ShearBoxWater, WettingAtTheRuptureDistanceBridgesTheFixedPointSet)
   EXPECT_GT(bridged, n_touching + n_touching / 2) << "the reach adds pairs at a distance";
   EXPECT_NEAR(reach.water_in_bridges(), total, 1e-12 * total);
   EXPECT_NEAR(contacts.water_in_bridges(), total, 1e-12 * total);
+}
+
+// The near-pair list (ShearBox::near_margin_fraction) only skips pairs that cannot interact:
+// a wet box sheared with it must follow the trajectory of the same box visiting its whole
+// Verlet list (a margin far beyond the list's reach), bit for bit. The wet list reaches the
+// bridges' rupture distance beyond contact, so the near list must be much shorter. A tight
+// margin (0.02 of the skin) is drawn again many times between Verlet rebuilds: a bound on the
+// grains' motion that let a pair reach contact unseen would show there.
+TEST(ShearBoxNeighbours, NearListFollowsTheWholeListBitForBit)
+{
+  ShearTestSpec spec;
+  spec.n_grains = 300;
+  spec.length = spec.width = 0.012;
+  spec.sizes.d_min = 0.8e-3;
+  spec.sizes.d_max = 2.5e-3;
+  spec.material.normal_stiffness = 400.0;
+  spec.material.friction = 0.3;
+  spec.material.tangential_law = TangentialLaw::cundall_strack;
+  spec.material.tangential_stiffness = 2.0 / 7.0 * 400.0;
+  spec.material.damping_ratio = law::damping_ratio_from_restitution(0.5);
+  ShearBox deposited;
+  deposited.material = spec.material;
+  prepare_sample(deposited, spec);
+  deposited.flange = 0.01;
+  deposited.set_water_content(0.02);
+  deposited.shear_velocity = 0.02; // fast, so that grains move and pairs come and go
+
+  ShearBox near = deposited, tight = deposited, whole = deposited;
+  tight.near_margin_fraction = 0.02;
+  whole.near_margin_fraction = 1e6;
+  const std::int64_t builds0 = tight.n_near_builds(), rebuilds0 = tight.n_rebuilds();
+  double near_pairs = 0.0, list_pairs = 0.0;
+  for (int k = 0; k < 40; ++k)
+    {
+      near.run(100);
+      tight.run(100);
+      whole.run(100);
+      near_pairs += near.n_near_pairs();
+      list_pairs += near.pairs().size();
+    }
+  EXPECT_LT(near_pairs, 0.7 * list_pairs);
+  EXPECT_GE(tight.n_near_builds() - builds0, 5 * (tight.n_rebuilds() - rebuilds0 + 1));
+  EXPECT_EQ(whole.n_near_pairs(), whole.pairs().size());
+  ASSERT_GT(whole.n_bridges(), 0);
+  for (const ShearBox *b : {&near, &tight})
+    {
+      EXPECT_EQ(b->n_bridges(), whole.n_bridges());
+      EXPECT_EQ(b->n_contacts(), whole.n_contacts());
+      for (std::size_t i = 0; i < b->grains.size(); ++i)
+        for (int c = 0; c < 3; ++c)
+          {
+            ASSERT_EQ(b->grains.x[i][c], whole.grains.x[i][c]) << "grain " << i;
+            ASSERT_EQ(b->grains.w[i][c], whole.grains.w[i][c]) << "grain " << i;
+          }
+      EXPECT_EQ(b->shear_stress(), whole.shear_stress());
+      EXPECT_EQ(b->water_in_bridges(), whole.water_in_bridges());
+    }
 }

@@ -650,6 +650,9 @@ void PeriodicCell::build_near_list()
 {
   // shift_table_ is current: compute_forces, the only caller, has just refreshed it.
   const double *x = grains.x.data()->data(), *r = grains.r.data();
+  if (!(near_margin_fraction >= 0.0) || !std::isfinite(near_margin_fraction))
+    throw InputError("near margin fraction = " + std::to_string(near_margin_fraction) +
+                     " is not allowed: a finite number >= 0 (fraction of the Verlet skin)");
   near_margin_ = near_margin_fraction * skin_;
   near_reach_  = 0.0;
   near_.clear();

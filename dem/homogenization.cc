@@ -196,6 +196,19 @@ private:
 };
 } // namespace
 
+const char *increment_measure_name(IncrementMeasure m)
+{
+  return m == IncrementMeasure::largest_component ? "largest component" : "largest principal strain";
+}
+
+IncrementMeasure increment_measure_from_name(const std::string &name, const std::string &parameter)
+{
+  for (const auto m : {IncrementMeasure::largest_component, IncrementMeasure::largest_principal_strain})
+    if (name == increment_measure_name(m))
+      return m;
+  throw InputError(parameter + " = '" + name + "' is not allowed: 'largest component' or 'largest principal strain'");
+}
+
 double increment_size(const Mat3 &H, IncrementMeasure m)
 {
   if (m == IncrementMeasure::largest_component)

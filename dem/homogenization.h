@@ -38,6 +38,10 @@ enum class IncrementMeasure
 
 /// Size of the increment H in the measure m [-].
 double increment_size(const Mat3 &H, IncrementMeasure m);
+/// The measure's name in parameter files: "largest component" or "largest principal strain".
+const char *increment_measure_name(IncrementMeasure m);
+/// The measure of that name; InputError naming `parameter`, the value and the names allowed.
+IncrementMeasure increment_measure_from_name(const std::string &name, const std::string &parameter);
 
 struct HomogenizationSettings
 {

@@ -340,6 +340,9 @@ bool ShearBox::near_list_expired() const
 
 void ShearBox::build_near_list()
 {
+  if (!(near_margin_fraction >= 0.0) || !std::isfinite(near_margin_fraction))
+    throw InputError("near margin fraction = " + std::to_string(near_margin_fraction) +
+                     " is not allowed: a finite number >= 0 (fraction of the Verlet skin)");
   near_margin_ = near_margin_fraction * skin_;
   near_.clear();
   for (std::size_t p = 0; p < pairs_.size(); ++p)
@@ -759,6 +762,8 @@ void ShearBox::load_sample(const std::string &path)
       grains.v.back() = Vec3(q[3], q[4], q[5]);
       grains.w.back() = Vec3(q[6], q[7], q[8]);
     }
+  if (!(length > 0.0 && width > 0.0 && plate_z > 0.0) || !std::isfinite(length * width * plate_z))
+    throw InputError("sample file = '" + path + "': the box must have a positive length, width and plate height");
   // The pair loop reads its neighbours from cache when grains near in space are near in
   // memory; a sample written before this numbering (or by deposition) may be in any order.
   grains.sort_spatially(Vec3(length, width, plate_z).asDiagonal());

@@ -96,11 +96,12 @@ public:
   std::int64_t step_count = 0;
   double   local_damping = 0.0;  ///< Cundall non-viscous damping alpha [-] (preparation only)
   double   skin_factor = 0.15;   ///< Verlet skin / mean diameter [-]
-  /// Margin of the near-pair list, as a fraction of the Verlet skin [-]. A step visits only the
-  /// grain pairs that were within this margin of contact, or bridged, when the near list was
-  /// last drawn (and every wall pair); the list is drawn again before an excluded pair could
-  /// touch. The skin must also cover the bridges' reach, which only bridged pairs use: most of
-  /// the Verlet list is then out of reach. Any margin gives the same results bit for bit.
+  /// Margin of the near-pair list, as a fraction of the Verlet skin [-], finite and >= 0. A
+  /// step visits only the grain pairs that were within this margin of contact, or bridged, when
+  /// the near list was last drawn (and every wall pair); the list is drawn again before an
+  /// excluded pair could touch. The Verlet list's cut-off also covers the bridges' reach, which
+  /// only bridged pairs use: about half of a wet list is out of reach. Any margin gives the same
+  /// results bit for bit.
   double   near_margin_fraction = 0.25;
   WaterState water;
   WettingReach wetting = WettingReach::contacts; ///< pairs bridged by set_water_content()
@@ -165,7 +166,9 @@ public:
   void set_water_content(double w);
 
   /// Exact sample I/O (hexadecimal floats): grains (x, v, omega, r) and the box state.
-  /// Contact histories are not saved: a loaded sample is relaxed before it is sheared.
+  /// Contact histories are not saved: a loaded sample is relaxed before it is sheared. Loading
+  /// renumbers the grains along a Morton curve of the box (the pair loop's memory order), so
+  /// grain k of a file saved after a load need not be grain k of the file loaded.
   void save_sample(const std::string &path) const;
   void load_sample(const std::string &path);
 
@@ -223,8 +226,8 @@ BoxMicro sample_micro(const ShearBox &box);
 /// (by one largest diameter) from the frames.
 BoxMicro shear_zone_micro(const ShearBox &box, double half_thickness);
 
-/// Random non-overlapping grains (largest first) in x in [0, length], y in [0, width),
-/// z in [0, height], at rest. Throws RunError when they do not fit.
+/// Random non-overlapping grains (placed largest first, then numbered along a Morton curve) in
+/// x in [0, length], y in [0, width), z in [0, height], at rest. Throws RunError when they do not fit.
 void fill_box_randomly(ShearBox &box, const std::vector<double> &diameters, double height,
                        std::uint64_t seed);
 

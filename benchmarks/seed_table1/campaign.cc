@@ -353,8 +353,8 @@ int main(int argc, char **argv)
         j.set("steps", static_cast<long>(r.steps));
         j.set("wall_s", r.wall_s);
         std::lock_guard<std::mutex> lock(print);
-        std::printf("box  w = %.3f sigma = %3.0f Pa: tau = %6.1f +- %5.1f Pa, z = %.2f, %.0f s\n",
-                    cases[k].w, r.normal_stress, r.residual_shear_stress, r.residual_shear_stress_std,
+        std::printf("box  w = %5.2f %% sigma = %3.0f Pa: tau = %6.1f +- %5.1f Pa, z = %.2f, %.0f s\n",
+                    100.0 * cases[k].w, r.normal_stress, r.residual_shear_stress, r.residual_shear_stress_std,
                     r.sample_end.z, r.wall_s);
         std::fflush(stdout);
       }
@@ -364,7 +364,7 @@ int main(int argc, char **argv)
         j.set("sigma_target_Pa", cases[k].sigma);
         j.set("error", e.what());
         std::lock_guard<std::mutex> lock(print);
-        std::printf("box  w = %.3f sigma = %3.0f Pa: FAILED: %s\n", cases[k].w, cases[k].sigma, e.what());
+        std::printf("box  w = %5.2f %% sigma = %3.0f Pa: FAILED: %s\n", 100.0 * cases[k].w, cases[k].sigma, e.what());
       }
     box_results[k] = j;
   });
@@ -391,7 +391,7 @@ int main(int argc, char **argv)
             j.set("error", e.what());
           }
         std::lock_guard<std::mutex> lock(print);
-        std::printf("cell w = %.3f sigma = %3.0f Pa: done\n", cases[k].w, cases[k].sigma);
+        std::printf("cell w = %5.2f %% sigma = %3.0f Pa: done\n", 100.0 * cases[k].w, cases[k].sigma);
         std::fflush(stdout);
         periodic_results[k] = j;
       });

@@ -208,9 +208,8 @@ std::shared_ptr<DemCells> parse_dem_cells(ParameterHandler &prm)
   auto &h = settings->homogenization;
   h.inertial_number     = prm.get_double("inertial number");
   h.max_strain_per_step = prm.get_double("maximum strain per step");
-  h.increment_measure   = prm.get("increment measure") == "largest component"
-                            ? dem::IncrementMeasure::largest_component
-                            : dem::IncrementMeasure::largest_principal_strain;
+  h.increment_measure   = dem::increment_measure_from_name(prm.get("increment measure"),
+                                                            "subsection 'DEM cells': increment measure");
   h.min_steps           = prm.get_integer("minimum steps per update");
   h.max_increment_strain = prm.get_double("maximum strain per update");
   h.relax.ufr_tolerance    = prm.get_double("relax unbalanced force tolerance");

@@ -218,3 +218,24 @@ TEST(IncrementMeasure, SetsTheStepsOfAnUpdate)
   PeriodicCell r = c;
   EXPECT_EQ(apply_increment(r, W, s).steps, s.min_steps);
 }
+
+// The parameter file names the measure; a name that is not one of the two is refused with the
+// parameter, the value and the names allowed (the bvp front end also restricts the entry).
+TEST(IncrementMeasure, NamesInParameterFiles)
+{
+  for (const auto m : {IncrementMeasure::largest_component, IncrementMeasure::largest_principal_strain})
+    EXPECT_EQ(increment_measure_from_name(increment_measure_name(m), "increment measure"), m);
+  EXPECT_EQ(increment_measure_from_name("largest principal strain", "p"), IncrementMeasure::largest_principal_strain);
+  EXPECT_EQ(increment_measure_from_name("largest component", "p"), IncrementMeasure::largest_component);
+  try
+    {
+      increment_measure_from_name("principal", "subsection 'DEM cells': increment measure");
+      FAIL() << "an unknown measure was accepted";
+    }
+  catch (const InputError &e)
+    {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("increment measure = 'principal'"), std::string::npos) << what;
+      EXPECT_NE(what.find("'largest component' or 'largest principal strain'"), std::string::npos) << what;
+    }
+}

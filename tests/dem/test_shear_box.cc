@@ -117,11 +117,16 @@ TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
   constexpr int n_seeds = 6;
   const double stresses[2] = {200.0, 400.0};
   const double waters[2]   = {0.0, 0.01};
-  double tau[2][2] = {}, var[2][2] = {}, spread = 0.0;
+  // The two-point fit c = tau_0 (1 + a) - a tau_1 with a = sigma_0 / (sigma_1 - sigma_0).
+  const double a = stresses[0] / (stresses[1] - stresses[0]);
+  double tau[2][2] = {}, spread = 0.0;
+  std::vector<double> c_dry_of_sample;
   for (int seed = 1; seed <= n_seeds; ++seed)
     {
       ShearTestSpec prep = base;
-      prep.seed       = static_cast<std::uint64_t>(seed);
+      // prepare_sample draws the diameters from seed and the places from seed + 1: seeds a
+      // thousand apart keep the six samples' random streams apart.
+      prep.seed       = static_cast<std::uint64_t>(1000 * seed + 1);
       prep.sample_out = ::testing::TempDir() + "/box_sample_" + std::to_string(seed) + ".txt";
       prep.travel     = 1e-5;
       prep.sheared_sample_out = ::testing::TempDir() + "/box_sheared.txt";
@@ -135,6 +140,7 @@ TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
           EXPECT_GE(end.displacement, prep.travel);
           EXPECT_LT(end.displacement, prep.travel + prep.shear_velocity * 1e-3);
         }
+      double tau_dry[2] = {};
       for (int k = 0; k < 2; ++k)
         for (int s = 0; s < 2; ++s)
           {
@@ -146,13 +152,13 @@ TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
             ASSERT_FALSE(r.nan_seen);
             ASSERT_TRUE(std::isfinite(r.residual_shear_stress));
             tau[k][s] += r.residual_shear_stress / n_seeds;
-            // The mean of a correlated series has a standard error of at most the series'
-            // standard deviation; the mean over independent samples, sqrt(sum s_i^2) / n.
-            var[k][s] += r.residual_shear_stress_std * r.residual_shear_stress_std / (n_seeds * n_seeds);
+            if (k == 0)
+              tau_dry[s] = r.residual_shear_stress;
             spread = std::max(spread, r.residual_shear_stress_std);
             std::printf("seed %d w = %.3f sigma = %.0f Pa: tau = %.1f +- %.1f Pa, z = %.2f\n", seed, waters[k],
                         r.normal_stress, r.residual_shear_stress, r.residual_shear_stress_std, r.sample_end.z);
           }
+      c_dry_of_sample.push_back((1 + a) * tau_dry[0] - a * tau_dry[1]);
     }
   // Friction from the dry runs: they are steady from ~1 mm of travel on, where the wet ones
   // are still in their post-peak softening (benchmarks/seed_table1/README.md), so that a wet
@@ -170,13 +176,15 @@ TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
   // dry, which is what this test guards.
   EXPECT_GT(c_water, 30.0);
   EXPECT_LT(std::abs(c_dry), 0.5 * c_water);
-  // And the dry cohesion is zero within its own scatter. The two-point fit gives
-  // c = tau_0 (1 + a) - a tau_1 with a = sigma_0 / (sigma_1 - sigma_0), so
-  // sqrt((1 + a)^2 e_0^2 + a^2 e_1^2), with e the bounds on the standard errors of the mean taus
-  // above, bounds the standard error of c from above. Two of those is the bound.
-  const double a       = stresses[0] / (stresses[1] - stresses[0]);
-  const double c_error = std::hypot((1 + a) * std::sqrt(var[0][0]), a * std::sqrt(var[0][1]));
-  EXPECT_LT(std::abs(c_dry), 2.0 * c_error) << "dry cohesion " << c_dry << " Pa, its standard error at most " << c_error;
+  // And the dry cohesion is zero within its own scatter: the six samples' dry cohesions are
+  // independent, so their mean (c_dry, the fit of the mean taus) has the standard error
+  // std / sqrt(6); a two-sided t-test at the 5 % level with 5 degrees of freedom bounds
+  // |c_dry| by t = 2.571 of it.
+  double var = 0.0;
+  for (const double ci : c_dry_of_sample)
+    var += (ci - c_dry) * (ci - c_dry) / (n_seeds - 1);
+  const double c_error = std::sqrt(var / n_seeds);
+  EXPECT_LT(std::abs(c_dry), 2.571 * c_error) << "dry cohesion " << c_dry << " Pa, its standard error " << c_error;
   // Frictional spheres (mu = 0.3) between frames: the residual friction of sphere packings is
   // 0.3-0.45 in periodic shear, and the frames add 0.1-0.2 (more in a box of 10 <D>); outside
   // [0.3, 0.8] something is wrong with the forces or the stress measure, whatever the size.

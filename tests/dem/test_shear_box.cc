@@ -30,6 +30,23 @@ ShearBox one_grain(double r, double gap)
   b.initialize();
   return b;
 }
+
+/// n grains of the seed campaign (diameters uniform in [0.8, 2.5] mm, its grain parameters:
+/// benchmarks/seed_table1/README.md) in a square box of side `side` [m].
+ShearTestSpec campaign_grains(std::size_t n, double side)
+{
+  ShearTestSpec s;
+  s.n_grains = n;
+  s.length = s.width = side;
+  s.sizes.d_min = 0.8e-3;
+  s.sizes.d_max = 2.5e-3;
+  s.material.normal_stiffness = 400.0;
+  s.material.friction = 0.3;
+  s.material.tangential_law = TangentialLaw::cundall_strack;
+  s.material.tangential_stiffness = 2.0 / 7.0 * 400.0;
+  s.material.damping_ratio = law::damping_ratio_from_restitution(0.5);
+  return s;
+}
 } // namespace
 
 // A grain at rest on the bottom wall carries its weight: the wall force is m g and the overlap
@@ -95,17 +112,7 @@ TEST(ShearBoxWall, WallBridgeGivesSoulieForceWithMirrorRadius)
 // fit doubles that in c.
 TEST(ShearBoxCampaign, CohesionAndFrictionOfAReducedCampaign)
 {
-  ShearTestSpec base;
-  base.n_grains = 600;
-  base.length = base.width = 0.016; // H = V_s / (0.6 L W) = 11.6 mm, 7 <D>
-  base.sizes.d_min = 0.8e-3;
-  base.sizes.d_max = 2.5e-3;
-  // The campaign's grain parameters (benchmarks/seed_table1/README.md).
-  base.material.normal_stiffness = 400.0;
-  base.material.friction = 0.3;
-  base.material.tangential_law = TangentialLaw::cundall_strack;
-  base.material.tangential_stiffness = 2.0 / 7.0 * 400.0;
-  base.material.damping_ratio = law::damping_ratio_from_restitution(0.5);
+  ShearTestSpec base = campaign_grains(600, 0.016); // H = V_s / (0.6 L W) = 11.6 mm, 7 <D>
   base.wall_friction = 0.3;
   base.time_step_factor = 0.3;
   base.max_relax_steps = 10000;
@@ -321,16 +328,7 @@ TEST(ShearBoxWater, WettingAtTheRuptureDistanceBridgesTheFixedPointSet)
 // grains' motion that let a pair reach contact unseen would show there.
 TEST(ShearBoxNeighbours, NearListFollowsTheWholeListBitForBit)
 {
-  ShearTestSpec spec;
-  spec.n_grains = 300;
-  spec.length = spec.width = 0.012;
-  spec.sizes.d_min = 0.8e-3;
-  spec.sizes.d_max = 2.5e-3;
-  spec.material.normal_stiffness = 400.0;
-  spec.material.friction = 0.3;
-  spec.material.tangential_law = TangentialLaw::cundall_strack;
-  spec.material.tangential_stiffness = 2.0 / 7.0 * 400.0;
-  spec.material.damping_ratio = law::damping_ratio_from_restitution(0.5);
+  const ShearTestSpec spec = campaign_grains(300, 0.012);
   ShearBox deposited;
   deposited.material = spec.material;
   prepare_sample(deposited, spec);

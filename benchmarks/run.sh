@@ -9,7 +9,8 @@
 #   cell_image       a 400-grain cell's state as text (cell files) and as binary image (migration, checkpoints)
 #   relaxation       ways of relaxing one biaxial_512 cell after an increment: DEM steps against the curve
 #   fem_scaling      assembly and solve time per Newton iteration, 1e4 and 1e5 dofs, 1 and 2 ranks
-#   seed_table1      the seed paper's 15-run shear-box campaign (+ periodic cell); --quick: small
+#   seed_table1      the seed paper's 15-run shear-box campaign (+ periodic cell); --quick: small;
+#                    --samples N: on N deposited samples, pooled
 #   speed_vs_error   every fidelity knob of the cell test against its error, Pareto charts, report
 #   speed_vs_error_multiscale   the knobs of the coupled wet biaxial (main job) against a reference;
 #                               --refinement: the reference against each knob one notch finer
@@ -56,7 +57,26 @@ case "$name" in
   viscous_limit) build/bin/bench_viscous_limit benchmarks/results/viscous_limit.json ;;
   cell_image) build/bin/bench_cell_image benchmarks/results/cell_image.json ;;
   relaxation) build/bin/bench_relaxation benchmarks/results/relaxation.json ;;
-  seed_table1) q=""; for a in "$@"; do [ "$a" = --quick ] && q=_quick; done; build/bin/bench_seed_table1 results/seed_table1$q "$@" && /usr/bin/python3 benchmarks/seed_table1/plot_table1.py results/seed_table1$q benchmarks/results seed_table1$q ;;
+  seed_table1)
+    # --samples N: the campaign on N deposited samples (seeds 1, 1001, 2001, ...; the periodic
+    # twin on the first only), pooled by plot_table1.py --pool.
+    q=""; samples=1; args=()
+    while [ $# -gt 0 ]; do
+      case "$1" in
+        --quick) q=_quick; args+=("$1") ;;
+        --samples) [[ "${2:-}" =~ ^[1-9][0-9]*$ ]] || { echo "run.sh seed_table1: --samples '${2:-}' is not allowed: a whole number >= 1" >&2; exit 2; }
+                   samples=$2; shift ;;
+        *) args+=("$1") ;;
+      esac
+      shift
+    done
+    build/bin/bench_seed_table1 results/seed_table1$q "${args[@]}"
+    pool=""
+    for ((k = 1; k < samples; ++k)); do
+      build/bin/bench_seed_table1 results/seed_table1${q}_seed$((1000 * k + 1)) "${args[@]}" --no-periodic --seed $((1000 * k + 1))
+      pool+="${pool:+,}results/seed_table1${q}_seed$((1000 * k + 1))"
+    done
+    /usr/bin/python3 benchmarks/seed_table1/plot_table1.py results/seed_table1$q benchmarks/results seed_table1$q ${pool:+--pool "$pool"} ;;
   speed_vs_error) build/bin/bench_speed_vs_error benchmarks/results/speed_vs_error.json "$@" &&
     /usr/bin/python3 benchmarks/speed_vs_error/report.py benchmarks/results/speed_vs_error.json benchmarks/results ;;
   fem_scaling) mpiexec --allow-run-as-root --oversubscribe -np 2 build/bin/bench_fem_scaling "$@" ;;

@@ -5,14 +5,16 @@
 //
 // Usage: bench_seed_table1 OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water|fixed-share]
 //                           [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]
-//                           [--wetting contacts|rupture-distance] [--inertial I]
+//                           [--wetting contacts|rupture-distance] [--inertial I] [--seed S]
 //
 // --travel sets the horizontal travel of the upper frame in mm (8 by default, 2.5 quick) and
 // --window-from the start of the residual window as a fraction of it (0.625: u in [5, 8] mm).
 // --waters (mass fractions, e.g. 0.01 for 1 %) and --stresses (Pa) replace the campaign's
 // 5 x 3 grid, e.g. to run a few cases further. --wetting rupture-distance also bridges the
 // pairs within reach at wetting (dem::WettingReach), an exploration of z. --inertial sets the
-// inertial number of the shear (box and cell; 3e-3 by default), to measure its effect.
+// inertial number of the shear (box and cell; 3e-3 by default), to measure its effect. --seed
+// deposits another sample (1 by default; prepare_sample also draws from S + 1, so take seeds
+// far apart, e.g. 1001): plot_table1.py pools the campaigns of several samples.
 //
 // The grain parameters are set once here (and in examples/shear_box/main.prm), never per water
 // content: glass (rho_s = 2600 kg/m^3), k_n = 400 N/m (k_n/(sigma <D>) = 1200 at 200 Pa, the
@@ -206,7 +208,7 @@ int main(int argc, char **argv)
 {
   const char *usage = "OUT [--quick] [--jobs N] [--no-periodic] [--water-rule free-water|fixed-share]"
                       " [--travel MM] [--window-from F] [--waters W1,W2,...] [--stresses S1,S2,...]"
-                      " [--wetting contacts|rupture-distance] [--inertial I]";
+                      " [--wetting contacts|rupture-distance] [--inertial I] [--seed S]";
   if (!bench::output_argument_ok("bench_seed_table1", argc > 1 ? argv[1] : nullptr, usage))
     return 2;
   const std::string out = argv[1];
@@ -215,7 +217,7 @@ int main(int argc, char **argv)
   WettingReach wetting = WettingReach::contacts;
   int jobs = 2;
   double travel_mm = 0.0, window_from = 0.0; // 0: the mode's default
-  double inertial = 3e-3;
+  double inertial = 3e-3, seed = 1.0;
   std::vector<double> stresses = {200.0, 300.0, 400.0};
   std::vector<double> waters   = {0.0, 0.0001, 0.001, 0.01, 0.025};
   for (int k = 2; k < argc; ++k)
@@ -260,6 +262,14 @@ int main(int argc, char **argv)
           if (!one_number("--inertial", argv[++k], 1e-5, 0.1, "(inertial number)", inertial))
             return 2;
         }
+      else if (!std::strcmp(argv[k], "--seed") && k + 1 < argc)
+        {
+          if (!one_number("--seed", argv[++k], 1.0, 1e9, "(a whole number)", seed) || seed != std::floor(seed))
+            {
+              std::cerr << "bench_seed_table1: --seed must be a whole number in [1, 1e9]\n";
+              return 2;
+            }
+        }
       else if (!std::strcmp(argv[k], "--window-from") && k + 1 < argc)
         {
           if (!one_number("--window-from", argv[++k], 0.05, 0.95, "(fraction of the travel)", window_from))
@@ -293,6 +303,7 @@ int main(int argc, char **argv)
     base.travel = 1e-3 * travel_mm;
   if (window_from > 0.0)
     base.residual_from = window_from;
+  base.seed = static_cast<std::uint64_t>(seed);
 
   // 1. One deposited sample for all 15 runs (the paper wets one sample at several w).
   const auto t_prep = std::chrono::steady_clock::now();
@@ -411,6 +422,7 @@ int main(int argc, char **argv)
   all.set("residual_from", base.residual_from);
   all.set("residual_window", "u in [" + std::to_string(base.residual_from) + " travel, travel]");
   all.set("inertial_number_target", inertial);
+  all.set("sample_seed", static_cast<long>(base.seed));
   all.set("n_grains_periodic", static_cast<long>(periodic ? n_periodic : 0));
   all.set("jobs", jobs);
   all.set("preparation_wall_s", prep_s);

@@ -1,13 +1,17 @@
 #!/usr/bin/python3
 """Fits, figures and report of the seed_table1 campaign (run with Debian's /usr/bin/python3).
 
-usage: plot_table1.py RUNS_DIR RESULTS_DIR [PREFIX]
+usage: plot_table1.py RUNS_DIR RESULTS_DIR [PREFIX] [--pool DIR[,DIR...]]
 
 Reads RUNS_DIR/runs.json (written by bench_seed_table1) and the box runs' history.csv, fits the
 Mohr-Coulomb yield locus tau = tan(phi) sigma_n + c per water content (least squares over the
 three normal stresses; sigma_n the measured stress on the shear plane, compression positive),
 and writes RESULTS_DIR/PREFIX.json, PREFIX_fig4.png, PREFIX_fig5a.png, PREFIX_fig5b.png and
 PREFIX.md (PREFIX = seed_table1, or seed_table1_quick for the --quick campaign).
+
+--pool adds the box runs of campaigns on other deposited samples (bench_seed_table1 --seed S):
+every fit then runs over all samples' runs of a water content, and the report gives each
+sample's own figures beside the pooled ones (their spread is the campaign's resolution).
 """
 import csv
 import json
@@ -102,12 +106,42 @@ def window_trends(h, u_from):
     return float(dh), float(dt)
 
 
-def main():
-    runs_dir, res_dir = sys.argv[1], sys.argv[2]
-    pre = sys.argv[3] if len(sys.argv) > 3 else "seed_table1"
-    os.makedirs(res_dir, exist_ok=True)
+def load_runs(runs_dir):
+    """runs.json of one campaign, its box runs tagged with the sample's seed and their
+    history paths made absolute (several campaigns can then be pooled)."""
     with open(os.path.join(runs_dir, "runs.json")) as f:
         runs = json.load(f)
+    for r in runs["box"]:
+        r["sample_seed"] = runs.get("sample_seed", 1)
+        if "history" in r:
+            r["history"] = os.path.abspath(os.path.join(runs_dir, r["history"]))
+    return runs
+
+
+def main():
+    args = sys.argv[1:]
+    pool = []
+    if "--pool" in args:
+        k = args.index("--pool")
+        if k + 1 >= len(args):
+            sys.exit("plot_table1.py: --pool needs a comma-separated list of campaign directories")
+        pool = [d for d in args[k + 1].split(",") if d]
+        del args[k:k + 2]
+    if len(args) < 2:
+        sys.exit(__doc__)
+    runs_dir, res_dir = args[0], args[1]
+    pre = args[2] if len(args) > 2 else "seed_table1"
+    os.makedirs(res_dir, exist_ok=True)
+    runs = load_runs(runs_dir)
+    samples, seeds = [runs], [runs.get("sample_seed", 1)]
+    for d in pool:
+        other = load_runs(d)
+        if other.get("sample_seed", 1) in seeds:
+            sys.exit("plot_table1.py: %s is a campaign on sample seed %d, which is already in the pool %s" %
+                     (d, other.get("sample_seed", 1), seeds))
+        samples.append(other)
+        seeds.append(other.get("sample_seed", 1))
+        runs["box"] = runs["box"] + other["box"]
     box = by_w(runs["box"])
     tab = table(box, "sample")
     tab_zone = table(box, "shear_zone")
@@ -127,13 +161,21 @@ def main():
     result["mode"] = runs["mode"]
     result["n_grains"] = runs["n_grains_box"]
     result["wall_time_s"] = {"preparation": runs["preparation_wall_s"], "box_campaign": runs["box_campaign_wall_s"],
-                             "periodic_campaign": runs["periodic_campaign_wall_s"], "total": runs["total_wall_s"],
+                             "periodic_campaign": runs["periodic_campaign_wall_s"],
+                             "total": float(sum(x["total_wall_s"] for x in samples)),
                              "one_box_run_mean": float(np.mean([r["wall_s"] for r in runs["box"] if "wall_s" in r]))}
     if tab_per:
         result["periodic"] = {k: tab_per[k] for k, _ in KEYS}
         result["periodic"]["kappa_N_per_m"] = tab_per["kappa_N_per_m"]
         result["periodic"]["by_water_content"] = tab_per["by_water_content"]
     result["stress_convention"] = "tau, sigma_n, c compression/resistance positive (soil mechanics)"
+    if len(samples) > 1:
+        result["sample_seeds"] = seeds
+        result["by_sample"] = []
+        for seed in seeds:
+            t = table(by_w([r for r in runs["box"] if r["sample_seed"] == seed]), "sample")
+            result["by_sample"].append({"sample_seed": seed, **{k: t[k] for k, _ in KEYS}})
+        result["wall_time_s"]["box_campaign_per_sample"] = [x["box_campaign_wall_s"] for x in samples]
     tmp = os.path.join(res_dir, "." + pre + ".json.tmp")
     with open(tmp, "w") as f:
         json.dump(result, f, indent=1)
@@ -144,7 +186,7 @@ def main():
     for r in runs["box"]:
         if r.get("sigma_target_Pa") == 300 and r.get("w") in (0.0, 0.01) and "history" in r:
             h = read_history(os.path.join(runs_dir, r["history"]))
-            lab = "w = %g %%" % (100 * r["w"])
+            lab = "w = %g %%" % (100 * r["w"]) + (", sample %d" % r["sample_seed"] if len(samples) > 1 else "")
             ax1.plot(1e3 * h["displacement [m]"], h["shear stress [Pa]"], lw=0.8, label=lab)
             ax2.plot(1e3 * h["displacement [m]"], 1e3 * h["plate rise [m]"], lw=0.8, label=lab)
     ax1.set_ylabel("tau = F/S (Pa)")
@@ -225,12 +267,25 @@ def main():
     if tab_per:
         row += " %.4f |" % tab_per["kappa_N_per_m"]
     lines.append(row)
-    lines += ["", "z, phi, kappa are the means over the three runs at the largest water content (w = %g %%), "
+    lines += ["", "z, phi, kappa are the means over the runs at the largest water content (w = %g %%), "
               "at the end of shearing; tan phi is the mean of the five fits (the paper finds phi independent "
               "of w); c_m is the cohesion at the largest w; c_th = (3/(2 pi)) tan(phi) kappa s phi z / <D> "
               "(eq. 5) with kappa = %.4f N/m. c_th / c_m = %.2f (target within 15 %%)." %
               (100 * tab["w_saturated"], tab["kappa_N_per_m"], tab["c_th_Pa"] / tab["c_m_Pa"] if tab["c_m_Pa"] else float("nan")),
-              "", "## Yield loci per water content", "", "| w | c (Pa) | tan phi | R^2 | c at common tan phi (Pa) |" +
+              ""]
+    if len(samples) > 1:
+        lines += ["## Per sample", "",
+                  "The box runs of %d deposited samples (seeds %s), pooled above: each fit runs over every "
+                  "sample's runs of its water content. Each sample's own figures:" %
+                  (len(samples), ", ".join(str(x) for x in seeds)), "",
+                  "| sample seed | tan phi | c_m (Pa) | c_th (Pa) | c_th / c_m | z |", "|---|---|---|---|---|---|"]
+        for x in result["by_sample"]:
+            lines.append("| %d | %.3f | %.1f | %.1f | %.2f | %.2f |" % (x["sample_seed"], x["tan_phi"], x["c_m_Pa"],
+                         x["c_th_Pa"], x["c_th_Pa"] / x["c_m_Pa"] if x["c_m_Pa"] else float("nan"), x["z"]))
+        lines.append("| pooled | %.3f | %.1f | %.1f | %.2f | %.2f |" % (tab["tan_phi"], tab["c_m_Pa"], tab["c_th_Pa"],
+                     tab["c_th_Pa"] / tab["c_m_Pa"] if tab["c_m_Pa"] else float("nan"), tab["z"]))
+        lines.append("")
+    lines += ["## Yield loci per water content", "", "| w | c (Pa) | tan phi | R^2 | c at common tan phi (Pa) |" +
               (" c periodic (Pa) | tan phi periodic |" if tab_per else ""), "|---|---|---|---|---|" + ("---|---|" if tab_per else "")]
     per_by_w = {x["w"]: x for x in tab_per["by_water_content"]} if tab_per else {}
     result["c_at_common_tan_phi_Pa"] = [{"w": w, "c_Pa": c} for w, c in c_common.items()]
@@ -243,27 +298,32 @@ def main():
     u_from = runs.get("residual_from", 0.5) * runs["travel_m"]
     lines += ["", "## Runs", "",
               "dh/du and dtau/du: slopes of the plate rise and of tau over the residual window (steady state: both near 0).", "",
-              "| w | sigma_n (Pa) | tau (Pa) | std (Pa) | tau lower half (Pa) | peak (Pa) | plate rise (mm) | dh/du | dtau/du (Pa/mm) | z | z zone | I | wall (s) |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| sample | w | sigma_n (Pa) | tau (Pa) | std (Pa) | tau lower half (Pa) | peak (Pa) | plate rise (mm) | dh/du | dtau/du (Pa/mm) | z | z zone | I | wall (s) |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in runs["box"]:
         if "error" in r:
-            lines.append("| %g %% | %g | FAILED: %s |" % (100 * r["w"], r["sigma_target_Pa"], r["error"]))
+            lines.append("| %d | %g %% | %g | FAILED: %s |" % (r["sample_seed"], 100 * r["w"], r["sigma_target_Pa"], r["error"]))
             continue
         dh, dt = window_trends(read_history(os.path.join(runs_dir, r["history"])), u_from)
         r["window_dilation_rate"], r["window_tau_slope_Pa_per_mm"] = dh, dt
-        lines.append("| %g %% | %.0f | %.1f | %.1f | %.1f | %.1f | %.3f | %+.3f | %+.1f | %.2f | %.2f | %.1e | %.0f |" %
-                     (100 * r["w"], r["sigma_n_Pa"], r["tau_Pa"], r["tau_std_Pa"], r["tau_lower_Pa"], r["tau_peak_Pa"],
+        lines.append("| %d | %g %% | %.0f | %.1f | %.1f | %.1f | %.1f | %.3f | %+.3f | %+.1f | %.2f | %.2f | %.1e | %.0f |" %
+                     (r["sample_seed"], 100 * r["w"], r["sigma_n_Pa"], r["tau_Pa"], r["tau_std_Pa"], r["tau_lower_Pa"], r["tau_peak_Pa"],
                       1e3 * r["plate_rise_m"], dh, dt, r["sample"]["z"], r["shear_zone"]["z"], r["inertial_number"],
                       r["wall_s"]))
         result.setdefault("runs_steadiness", []).append(
             {"w": r["w"], "sigma_n_Pa": r["sigma_n_Pa"], "dilation_rate": dh, "tau_slope_Pa_per_mm": dt})
     wt = result["wall_time_s"]
     lines += ["", "## Wall time (2 runs at a time on the 2-core machine, shared)", "",
-              "- preparation of the one sample: %.0f s" % wt["preparation"],
+              "- preparation of the sample: %.0f s" % wt["preparation"] +
+              ("; of the others: %s s" % ", ".join("%.0f" % x["preparation_wall_s"] for x in samples[1:])
+               if len(samples) > 1 else ""),
               "- one box run (mean): %.0f s" % wt["one_box_run_mean"],
-              "- 15 box runs: %.0f s" % wt["box_campaign"],
+              "- 15 box runs: %.0f s" % wt["box_campaign"] +
+              ("; on the other samples: %s s" % ", ".join("%.0f" % x for x in wt["box_campaign_per_sample"][1:])
+               if len(samples) > 1 else ""),
               "- 15 periodic-cell runs (%d grains): %.0f s" % (runs["n_grains_periodic"], wt["periodic_campaign"]),
-              "- total: %.0f s" % wt["total"], "",
+              "- total: %.0f s" % wt["total"] + (" (%d campaigns, one after the other)" % len(samples)
+                                                   if len(samples) > 1 else ""), "",
               "Figures: `%s_fig4.png` (tau and plate rise vs displacement, 300 Pa, w = 0 and 1 %%), "
               "`%s_fig5a.png` (yield loci), `%s_fig5b.png` (c vs w)." % (pre, pre, pre), ""]
     tmp = os.path.join(res_dir, "." + pre + ".json.tmp")

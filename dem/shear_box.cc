@@ -802,7 +802,7 @@ BoxMicro micro_of(const ShearBox &box, double z_lo, double z_hi)
   m.d_mean = sd / n;
   m.s      = m.d_mean * m.d_mean * m.d_mean / (sd3 / n);
   m.solid_fraction = vol / ((x_hi - x_lo) * box.width * (z_hi - z_lo));
-  double ends = 0.0, contact_ends = 0.0, kappa = 0.0;
+  double ends = 0.0, contact_ends = 0.0, kappa = 0.0, force_fraction = 0.0, touching = 0.0;
   std::int64_t nb = 0;
   for (const auto &P : box.pairs())
     {
@@ -815,12 +815,17 @@ BoxMicro micro_of(const ShearBox &box, double z_lo, double z_hi)
         {
           ends += e;
           kappa += law::capillary_kappa(P.bridge.law, g.r[P.i], g.r[P.j]);
+          const double gap = box.branch(P).norm() - (g.r[P.i] + g.r[P.j]);
+          force_fraction += law::capillary_force(P.bridge.law, gap) / law::capillary_force(P.bridge.law, 0.0);
+          touching += gap <= 0.0 ? 1.0 : 0.0;
           ++nb;
         }
     }
   m.z = ends / n;
   m.coordination = contact_ends / n;
   m.kappa = nb ? kappa / nb : 0.0;
+  m.bond_force_fraction = nb ? force_fraction / nb : 0.0;
+  m.bonds_in_contact    = nb ? touching / nb : 0.0;
   m.c_th_over_tan_phi = 3.0 / (2.0 * law::pi) * m.kappa * m.s * m.solid_fraction * m.z / m.d_mean;
   return m;
 }

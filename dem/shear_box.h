@@ -216,6 +216,10 @@ struct BoxMicro
   double z = 0.0;              ///< grain-grain liquid bonds per grain (distant bridges count) [-]
   double coordination = 0.0;   ///< grain-grain contacts per grain [-]
   double kappa = 0.0;          ///< mean of (pi/2) gamma (exp B + C) over the bonds [N/m]
+  /// Mean over the bonds of f_c(delta_n) / f_c(0): the share of its contact force that a bond
+  /// pulls with at its current gap (1 in contact; eq. 5 counts every bond at 1) [-].
+  double bond_force_fraction = 0.0;
+  double bonds_in_contact = 0.0; ///< share of the bonds whose grains touch [-]
   /// Eq. 5 without its macroscopic friction: c_th / tan(phi) = (3/(2 pi)) kappa s phi z / <D>.
   double c_th_over_tan_phi = 0.0; ///< [Pa]
 };

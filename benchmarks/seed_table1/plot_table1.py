@@ -66,8 +66,11 @@ def table(groups, micro_key):
     phi = float(np.mean([x["solid_fraction"] for x in m]))
     kappa = float(np.mean([x["kappa_N_per_m"] for x in m]))
     c_th = 3.0 / (2.0 * math.pi) * tan_phi * kappa * s * phi * z / d
+    # Eq. 5 counts every bond at its contact force; a bond stretched to a gap pulls with
+    # f_c(gap) / f_c(0) of it (campaigns since 2026-12-22 record the mean share).
+    share = float(np.mean([x["bond_force_fraction"] for x in m])) if all("bond_force_fraction" in x for x in m) else None
     return {"D_mean_mm": 1e3 * d, "s": s, "z": z, "phi": phi, "tan_phi": tan_phi, "c_m_Pa": fits[w_sat][1],
-            "c_th_Pa": c_th, "kappa_N_per_m": kappa, "w_saturated": w_sat,
+            "c_th_Pa": c_th, "kappa_N_per_m": kappa, "w_saturated": w_sat, "bond_force_fraction": share,
             "by_water_content": [{"w": w, "c_Pa": f[1], "tan_phi": f[0], "r2": f[2]} for w, f in fits.items()]}
 
 
@@ -267,6 +270,12 @@ def main():
     if tab_per:
         row += " %.4f |" % tab_per["kappa_N_per_m"]
     lines.append(row)
+    if tab["bond_force_fraction"] is not None and tab_zone["bond_force_fraction"] is not None:
+        # Not in Table 1: eq. 5 with each bond at the force it pulls with (see the discussion).
+        result["c_th_bonds_at_their_force_Pa"] = tab["c_th_Pa"] * tab["bond_force_fraction"]
+        lines.append("| c_th, bonds at their force (Pa) | - | %.3g | - | %.3g |" % (
+            tab["c_th_Pa"] * tab["bond_force_fraction"], tab_zone["c_th_Pa"] * tab_zone["bond_force_fraction"]) +
+            (" - |" if tab_per else ""))
     lines += ["", "z, phi, kappa are the means over the runs at the largest water content (w = %g %%), "
               "at the end of shearing; tan phi is the mean of the five fits (the paper finds phi independent "
               "of w); c_m is the cohesion at the largest w; c_th = (3/(2 pi)) tan(phi) kappa s phi z / <D> "

@@ -91,6 +91,8 @@ io::Json micro_json(const dem::BoxMicro &m)
   j.set("coordination", m.coordination);
   j.set("liquid_bonds_per_grain_z", m.z);
   j.set("kappa_N_per_m", m.kappa);
+  j.set("bond_force_fraction", m.bond_force_fraction);
+  j.set("bonds_in_contact", m.bonds_in_contact);
   j.set("c_th_over_tan_phi_Pa", m.c_th_over_tan_phi);
   return j;
 }

@@ -37,6 +37,13 @@ for part in ("sample", "shear_zone", "sample_at_wetting"):
     m = r[part]
     assert m["n_grains"] > 0 and m["liquid_bonds_per_grain_z"] > 0, part
     assert 0.198 <= m["kappa_N_per_m"] <= 0.207, "%s kappa %g" % (part, m["kappa_N_per_m"])
+# At wetting every bond is a contact (the paper's rule), so it pulls with its full contact force;
+# after shearing some bonds are stretched: a share below 1, the force share below the contact share's
+# bound (a stretched bond pulls with less than f_c(0)).
+a = r["sample_at_wetting"]
+assert abs(a["bonds_in_contact"] - 1) < 1e-12 and abs(a["bond_force_fraction"] - 1) < 1e-12, a
+e = r["sample"]
+assert 0 < e["bonds_in_contact"] < 1 and e["bonds_in_contact"] <= e["bond_force_fraction"] < 1, e
 assert r["sample"]["n_grains"] == 400
 w = r["water"]
 # the example's water rule is 'redistribute': the free water is zero after each redistribution

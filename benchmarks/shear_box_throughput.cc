@@ -40,7 +40,7 @@ io::Json run_variant(const char *name, const ShearBox &deposited, const ShearTes
 
   const double n = warm.grains.size();
   std::vector<double> rates;
-  ShearBox first;
+  PhaseTimes first; // the time split of the first repetition
   double list_pairs = 0.0, near_pairs = 0.0, contacts = 0.0, bridges = 0.0;
   std::int64_t rebuilds = 0, near_builds = 0;
   for (int k = 0; k < repetitions; ++k)
@@ -61,7 +61,7 @@ io::Json run_variant(const char *name, const ShearBox &deposited, const ShearTes
       rates.push_back(timed_steps * n / (bench::cpu_seconds() - cpu0));
       if (k == 0)
         {
-          first = b;
+          first = b.times;
           const double samples = timed_steps / 100;
           list_pairs = 2.0 * lp / samples / n, near_pairs = 2.0 * np / samples / n;
           contacts = 2.0 * c / samples / n, bridges = 2.0 * br / samples / n;
@@ -73,7 +73,7 @@ io::Json run_variant(const char *name, const ShearBox &deposited, const ShearTes
               "near pairs %.2f, contacts %.2f, bridges %.2f per grain; %ld rebuilds, %ld near-list builds in %ld steps; "
               "split search %.2f s, forces %.2f s, integration %.2f s\n",
               name, warm.grains.size(), rate, 1e9 / rate, list_pairs, near_pairs, contacts, bridges, long(rebuilds),
-              long(near_builds), long(timed_steps), first.times.search, first.times.forces, first.times.integration);
+              long(near_builds), long(timed_steps), first.search, first.forces, first.integration);
   io::Json j;
   j.set("variant", std::string(name));
   j.set("water_content", w);
@@ -89,9 +89,9 @@ io::Json run_variant(const char *name, const ShearBox &deposited, const ShearTes
   j.set("contacts_per_grain", contacts);
   j.set("bridges_per_grain", bridges);
   io::Json split;
-  split.set("search_s", first.times.search);
-  split.set("forces_s", first.times.forces);
-  split.set("integration_s", first.times.integration);
+  split.set("search_s", first.search);
+  split.set("forces_s", first.forces);
+  split.set("integration_s", first.integration);
   j.set("time_split", split);
   return j;
 }

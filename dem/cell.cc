@@ -224,6 +224,13 @@ void Grains::clear_motion()
   std::fill(w.begin(), w.end(), Vec3::Zero());
 }
 
+void check_near_margin_fraction(double fraction)
+{
+  if (!(fraction >= 0.0) || !std::isfinite(fraction))
+    throw InputError("near margin fraction = " + std::to_string(fraction) +
+                     " is not allowed: a finite number >= 0 (fraction of the Verlet skin)");
+}
+
 double PeriodicCell::critical_time_step() const
 {
   return std::sqrt(grains.min_mass() / material.normal_stiffness);
@@ -650,9 +657,7 @@ void PeriodicCell::build_near_list()
 {
   // shift_table_ is current: compute_forces, the only caller, has just refreshed it.
   const double *x = grains.x.data()->data(), *r = grains.r.data();
-  if (!(near_margin_fraction >= 0.0) || !std::isfinite(near_margin_fraction))
-    throw InputError("near margin fraction = " + std::to_string(near_margin_fraction) +
-                     " is not allowed: a finite number >= 0 (fraction of the Verlet skin)");
+  check_near_margin_fraction(near_margin_fraction);
   near_margin_ = near_margin_fraction * skin_;
   near_reach_  = 0.0;
   near_.clear();

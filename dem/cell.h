@@ -54,6 +54,10 @@ struct Material
 /// message offers 'force time step'.
 void check_viscous_time_step(const Material &m, double dt, double m_min, double factor, bool forcible = false);
 
+/// Refuses (InputError) a near-pair list margin (a fraction of the Verlet skin) that is negative
+/// or not finite: the near list of the periodic cell and of the shear box would lose contacts.
+void check_near_margin_fraction(double fraction);
+
 /// Grains as structure of arrays; x are Cartesian positions of the representative images.
 struct Grains
 {

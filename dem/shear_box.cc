@@ -340,9 +340,7 @@ bool ShearBox::near_list_expired() const
 
 void ShearBox::build_near_list()
 {
-  if (!(near_margin_fraction >= 0.0) || !std::isfinite(near_margin_fraction))
-    throw InputError("near margin fraction = " + std::to_string(near_margin_fraction) +
-                     " is not allowed: a finite number >= 0 (fraction of the Verlet skin)");
+  check_near_margin_fraction(near_margin_fraction);
   near_margin_ = near_margin_fraction * skin_;
   near_.clear();
   for (std::size_t p = 0; p < pairs_.size(); ++p)

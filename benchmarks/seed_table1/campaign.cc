@@ -266,9 +266,11 @@ int main(int argc, char **argv)
         }
       else if (!std::strcmp(argv[k], "--seed") && k + 1 < argc)
         {
-          if (!one_number("--seed", argv[++k], 1.0, 1e9, "(a whole number)", seed) || seed != std::floor(seed))
+          if (!one_number("--seed", argv[++k], 1.0, 1e9, "(a whole number)", seed))
+            return 2;
+          if (seed != std::floor(seed))
             {
-              std::cerr << "bench_seed_table1: --seed must be a whole number in [1, 1e9]\n";
+              std::cerr << "bench_seed_table1: --seed '" << argv[k] << "' is not allowed: a whole number in [1, 1e9]\n";
               return 2;
             }
         }

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmarks/seed_table1/box_scene.h"
 #include "dem/shear_box.h"
 
 using namespace meniscus::dem;
@@ -36,15 +37,11 @@ ShearBox one_grain(double r, double gap)
 ShearTestSpec campaign_grains(std::size_t n, double side)
 {
   ShearTestSpec s;
+  s.material = meniscus::bench::seed_grain_material();
   s.n_grains = n;
   s.length = s.width = side;
   s.sizes.d_min = 0.8e-3;
   s.sizes.d_max = 2.5e-3;
-  s.material.normal_stiffness = 400.0;
-  s.material.friction = 0.3;
-  s.material.tangential_law = TangentialLaw::cundall_strack;
-  s.material.tangential_stiffness = 2.0 / 7.0 * 400.0;
-  s.material.damping_ratio = law::damping_ratio_from_restitution(0.5);
   return s;
 }
 } // namespace
